@@ -1,0 +1,244 @@
+"""Curve data for the report's figures, computed from scored runs (no drawing here).
+
+Every function takes the outputs of :mod:`qubo_bench.scoring` (scored run records and the per
+(instance, solver) rows of :func:`~qubo_bench.scoring.solver_instance_table`) and returns a
+:class:`~qubo_bench.report.curves_data.Curve`. Success, TTS99 and gaps are never recomputed here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import numpy as np
+
+from qubo_bench.report.curves_data import Curve, Series
+
+__all__ = [
+    "solver_rows",
+    "performance_profile",
+    "tts_vs_n",
+    "success_vs_n",
+    "gap_distribution",
+    "accuracy_vs_gap",
+    "assembly_time_vs_n",
+    "n_bins",
+]
+
+#: At most this many distinct sizes are plotted point by point; beyond it sizes are binned.
+MAX_SIZE_POINTS = 12
+
+
+def solver_rows(pair_rows):
+    """The rows of QUBO solvers only (orienters have no energy and no TTS)."""
+    return [r for r in pair_rows if r.get("kind", "solver") == "solver"]
+
+
+def _finite(values):
+    values = np.asarray(values, dtype=np.float64)
+    return values[np.isfinite(values)]
+
+
+def performance_profile(pair_rows, *, measure="tts99") -> Curve:
+    """Dolan–Moré performance profiles of the solvers on ``measure`` (smaller is better).
+
+    For instance p and solver s, r_ps = t_ps / min_s t_ps; ρ_s(τ) is the share of instances with
+    r_ps ≤ τ. A solver that never reached the optimum on p has t_ps = inf and never counts.
+    Instances where no solver reached it are left out.
+
+    Parameters
+    ----------
+    pair_rows : list of dict
+        :func:`~qubo_bench.scoring.solver_instance_table` rows.
+    measure : str
+        The column compared, ``tts99`` by default.
+
+    Returns
+    -------
+    Curve
+    """
+    rows = solver_rows(pair_rows)
+    by_instance = defaultdict(dict)
+    for row in rows:
+        value = row.get(measure)
+        by_instance[row["instance_key"]][row["solver"]] = math.inf if value is None or math.isnan(value) else value
+    solvers = sorted({row["solver"] for row in rows})
+    ratios = defaultdict(list)
+    for values in by_instance.values():
+        best = min(values.values())
+        if not math.isfinite(best) or best < 0:
+            continue
+        for solver in solvers:
+            t = values.get(solver, math.inf)
+            # A zero best time (timer resolution) makes every ratio of a zero time 1.
+            ratios[solver].append(1.0 if t == best else (t / best if best > 0 else math.inf))
+    n_problems = len(next(iter(ratios.values()), []))
+    if n_problems == 0:
+        solvers = []
+    finite = _finite([r for rs in ratios.values() for r in rs])
+    tau_max = max(2.0, float(finite.max()) * 1.25) if finite.size else 2.0
+    series = []
+    for solver in solvers:
+        r = np.sort(np.asarray(ratios[solver], dtype=np.float64))
+        taus = np.unique(np.r_[1.0, r[np.isfinite(r)], tau_max])
+        rho = np.searchsorted(r, taus, side="right") / n_problems
+        series.append(Series(solver, taus, rho))
+    return Curve(
+        name="performance_profile",
+        title=f"Performance profile ({measure.upper()}, {n_problems} instances)",
+        xlabel="τ (ratio to the best solver's " + measure.upper() + ")",
+        ylabel="share of instances within τ",
+        series=series,
+        kind="step",
+        xscale="log",
+        ylim=(0.0, 1.02),
+        note="Dolan–Moré: ρ(τ) = share of instances on which the solver is within a factor τ of the "
+             "best; a solver that never reached E* on an instance never counts there.",
+    )
+
+
+def n_bins(sizes, max_points=MAX_SIZE_POINTS):
+    """Group sizes for plotting: each distinct n, or geometric bins when there are too many.
+
+    Returns
+    -------
+    centers : (b,) float
+        The representative n of each bin (the geometric mean of its members).
+    which : dict
+        n -> bin index.
+    """
+    distinct = np.unique(np.asarray(list(sizes), dtype=np.float64))
+    if distinct.size <= max_points:
+        return distinct, {float(n): k for k, n in enumerate(distinct)}
+    edges = np.geomspace(distinct.min(), distinct.max() * (1 + 1e-9), max_points + 1)
+    index = np.clip(np.searchsorted(edges, distinct, side="right") - 1, 0, max_points - 1)
+    used = np.unique(index)
+    remap = {b: k for k, b in enumerate(used)}
+    centers = np.array([np.exp(np.log(distinct[index == b]).mean()) for b in used])
+    return centers, {float(n): remap[b] for n, b in zip(distinct, index)}
+
+
+def _median_by_size(rows, key, lo_key=None, hi_key=None):
+    """Per solver: the median of ``key`` (and of the band columns) over the instances of each size bin."""
+    rows = [r for r in rows if r.get("n") is not None]
+    centers, which = n_bins(r["n"] for r in rows)
+    per_solver = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        per_solver[row["solver"]][which[float(row["n"])]].append(row)
+    series = []
+    for solver in sorted(per_solver):
+        bins = sorted(per_solver[solver])
+        def med(column):
+            return np.array([np.median([r[column] for r in per_solver[solver][b]]) for b in bins])
+        series.append(Series(solver, centers[bins], med(key),
+                             med(lo_key) if lo_key else None, med(hi_key) if hi_key else None))
+    return series
+
+
+def tts_vs_n(pair_rows) -> Curve:
+    """TTS99 against the number of patches n per solver, with the bootstrap confidence band.
+
+    The line is the median TTS99 over the instances of each size; the band is the median of their
+    95 % bootstrap interval endpoints. Sizes where the median is infinite (the optimum was not
+    reached in most instances) leave a gap in the line.
+    """
+    rows = [r for r in solver_rows(pair_rows) if r.get("tts99") is not None and not math.isnan(r["tts99"])]
+    return Curve(
+        name="tts_vs_n",
+        title="Time to solution (99 %) against problem size",
+        xlabel="n (patches = spins)",
+        ylabel="TTS99 [s]",
+        series=_median_by_size(rows, "tts99", "tts99_low", "tts99_high"),
+        xscale="log",
+        yscale="log",
+        note="Median over instances of each size; band: median of the per-instance 95 % bootstrap "
+             "intervals. Gaps: TTS99 = ∞ (E* never reached).",
+    )
+
+
+def success_vs_n(pair_rows) -> Curve:
+    """Success probability (share of runs reaching E*) against n, per solver (median over instances)."""
+    rows = [r for r in solver_rows(pair_rows) if r.get("success_probability") is not None
+            and not math.isnan(r["success_probability"])]
+    return Curve(
+        name="success_vs_n",
+        title="Success probability against problem size",
+        xlabel="n (patches = spins)",
+        ylabel="P(run reaches E*)",
+        series=_median_by_size(rows, "success_probability"),
+        xscale="log",
+        ylim=(-0.03, 1.03),
+        note="Median over the instances of each size of the share of runs with E ≤ E* + tolerance.",
+    )
+
+
+def gap_distribution(scored_runs) -> Curve:
+    """Empirical distribution function of the relative optimality gap, per solver, over all runs."""
+    per_solver = defaultdict(list)
+    for run in scored_runs:
+        if run.get("kind", "solver") != "solver":
+            continue
+        gap = run.get("gap")
+        if gap is not None and not math.isnan(gap):
+            per_solver[run["solver"]].append(gap)
+    series = []
+    for solver in sorted(per_solver):
+        gaps = np.sort(per_solver[solver])
+        share = np.arange(1, gaps.size + 1) / gaps.size
+        series.append(Series(solver, np.r_[0.0, gaps], np.r_[np.mean(gaps <= 0), share]))
+    return Curve(
+        name="gap_distribution",
+        title="Distribution of the optimality gap over runs",
+        xlabel="relative gap (E − E*)/|E*|",
+        ylabel="share of runs with gap ≤ x",
+        series=series,
+        kind="step",
+        xscale="symlog",
+        ylim=(0.0, 1.02),
+        note="Runs without a solution (hard timeouts, errors) are left out. x-axis linear below 1e-6.",
+    )
+
+
+def accuracy_vs_gap(scored_runs) -> Curve:
+    """Ground-truth accuracy (as output) against the relative energy gap, one point per run."""
+    per_solver = defaultdict(list)
+    for run in scored_runs:
+        gap, acc = run.get("gap"), run.get("accuracy")
+        if gap is None or acc is None or math.isnan(gap) or math.isnan(acc):
+            continue
+        per_solver[run["solver"]].append((gap, acc))
+    series = [Series(s, [g for g, _ in pts], [a for _, a in pts]) for s, pts in sorted(per_solver.items())]
+    return Curve(
+        name="accuracy_vs_gap",
+        title="Ground-truth accuracy against the energy gap",
+        xlabel="relative gap (E − E*)/|E*|",
+        ylabel="area-weighted accuracy (sign by w)",
+        series=series,
+        kind="scatter",
+        xscale="symlog",
+        ylim=(-0.03, 1.03),
+        note="One point per run on instances with ground truth. Accuracy < 1 at gap 0 is the energy's "
+             "own error (argmin E ≠ truth).",
+    )
+
+
+def assembly_time_vs_n(assembly_rows) -> Curve:
+    """Assembly wall time against n per assembly method (median over the instances of each size).
+
+    Parameters
+    ----------
+    assembly_rows : list of dict
+        One row per (instance, method) with ``method``, ``n`` and ``assembly_time`` (seconds).
+    """
+    rows = [{"solver": r["method"], "n": r["n"], "t": r["assembly_time"]} for r in assembly_rows
+            if r.get("assembly_time") is not None and r.get("n")]
+    return Curve(
+        name="assembly_time_vs_n",
+        title="Assembly time against problem size",
+        xlabel="n (patches)",
+        ylabel="assembly wall time [s]",
+        series=_median_by_size(rows, "t"),
+        xscale="log",
+        yscale="log",
+        note="Median over the instances of each size; one series per assembly method.",
+    )

@@ -1,0 +1,109 @@
+"""Drawing: turns :class:`~qubo_bench.report.curves_data.Curve` data into matplotlib figures.
+
+Figures are built on :class:`matplotlib.figure.Figure` directly (the Agg canvas), never through
+``pyplot``, so drawing needs no display and leaves no global state behind.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from qubo_bench.report.curves_data import Curve
+from qubo_bench.report.writers import Column, Table, write_table
+
+__all__ = ["new_figure", "draw_curve", "save_figure", "write_curve", "series_colors"]
+
+# One colour per label, stable across figures (tab10, colour-blind friendlier than the default cycle
+# only in its order; markers make series distinguishable in grey-scale print too).
+_PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+            "#7f7f7f", "#bcbd22"]
+_MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*", "<", ">"]
+
+
+def series_colors(labels) -> dict:
+    """Map each label to a (colour, marker) pair, in sorted label order so figures agree."""
+    return {label: (_PALETTE[k % len(_PALETTE)], _MARKERS[k % len(_MARKERS)])
+            for k, label in enumerate(sorted(set(labels)))}
+
+
+def new_figure(width=6.4, height=4.2) -> Figure:
+    """A blank figure with the report's size and resolution."""
+    return Figure(figsize=(width, height), dpi=110, layout="constrained")
+
+
+def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
+    """Draw ``curve`` on a new figure.
+
+    Parameters
+    ----------
+    curve : Curve
+    styles : dict, optional
+        Label to (colour, marker); defaults to :func:`series_colors` over the curve's labels.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    """
+    fig = new_figure()
+    ax = fig.add_subplot()
+    styles = styles or series_colors(s.label for s in curve.series)
+    for s in curve.series:
+        color, marker = styles.get(s.label, ("black", "o"))
+        if curve.kind == "step":
+            ax.step(s.x, s.y, where="post", color=color, label=s.label, lw=1.8)
+        elif curve.kind == "scatter":
+            ax.scatter(s.x, s.y, color=color, marker=marker, label=s.label, s=22, alpha=0.75,
+                       edgecolors="none")
+        else:
+            ax.plot(s.x, s.y, color=color, marker=marker, label=s.label, lw=1.6, ms=5)
+        if s.lo is not None and s.hi is not None:
+            ok = np.isfinite(s.lo) & np.isfinite(s.hi)
+            ax.fill_between(s.x[ok], s.lo[ok], s.hi[ok], color=color, alpha=0.18, lw=0)
+    for axis, scale in (("x", curve.xscale), ("y", curve.yscale)):
+        kwargs = {"linthresh": 1e-6} if scale == "symlog" else {}
+        getattr(ax, f"set_{axis}scale")(scale, **kwargs)
+    if curve.ylim is not None:
+        ax.set_ylim(*curve.ylim)
+    ax.set_title(curve.title)
+    ax.set_xlabel(curve.xlabel)
+    ax.set_ylabel(curve.ylabel)
+    ax.grid(True, which="major", alpha=0.3)
+    if curve.empty:
+        ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center", color="grey")
+    elif curve.series:
+        ax.legend(fontsize="small", frameon=False)
+    if curve.note:
+        fig.text(0.01, 0.005, curve.note, fontsize=7, color="dimgray", ha="left", va="bottom",
+                 wrap=True)
+        fig.get_layout_engine().set(rect=(0, 0.04, 1, 0.96))
+    return fig
+
+
+def save_figure(fig: Figure, directory, name: str) -> list:
+    """Save ``fig`` as ``NAME.png`` and ``NAME.pdf`` under ``directory``; returns the paths."""
+    os.makedirs(directory, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        path = os.path.join(directory, f"{name}.{ext}")
+        # A fixed creation date keeps committed PDFs byte-stable between regenerations.
+        metadata = {"CreationDate": None} if ext == "pdf" else {"Software": None}
+        fig.savefig(path, metadata=metadata)
+        paths.append(path)
+    return paths
+
+
+def write_curve(curve: Curve, directory) -> list:
+    """Draw ``curve`` and save it as PNG and PDF, with its data as ``NAME.csv`` beside them."""
+    paths = save_figure(draw_curve(curve), directory, curve.name)
+    data = Table(
+        name=curve.name,
+        title=curve.title,
+        columns=[Column("label", "series"), Column("x", curve.xlabel), Column("y", curve.ylabel),
+                 Column("lo", "band low"), Column("hi", "band high")],
+        rows=curve.to_rows(),
+    )
+    paths.append(write_table(data, directory, formats=("csv",))["csv"])
+    return paths

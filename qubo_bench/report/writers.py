@@ -1,0 +1,204 @@
+"""Tables as plain data, and the writers that turn them into Markdown, LaTeX (booktabs) and CSV.
+
+A :class:`Table` holds raw values (numbers stay numbers); formatting for people happens only in
+the Markdown and LaTeX writers, so the CSV keeps full precision and parses back to the same numbers.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from dataclasses import dataclass, field
+
+__all__ = ["Column", "Table", "format_value", "to_markdown", "to_latex", "to_csv", "write_table"]
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a :class:`Table`.
+
+    Parameters
+    ----------
+    key : str
+        The key of the value in each row dict; also the CSV header.
+    header : str
+        The column title shown in Markdown and LaTeX.
+    fmt : str
+        A format spec for numbers (``".3g"``, ``".1%"``, ...); strings are shown as they are.
+    """
+
+    key: str
+    header: str
+    fmt: str = ".3g"
+
+
+@dataclass
+class Table:
+    """A titled table of rows (dicts keyed by :attr:`Column.key`).
+
+    Parameters
+    ----------
+    name : str
+        File stem for the written table (``summary`` gives ``summary.csv``, ``summary.tex``).
+    title : str
+        Caption.
+    columns : list of Column
+    rows : list of dict
+    notes : list of str
+        Footnotes printed under the Markdown table and in the LaTeX caption.
+    """
+
+    name: str
+    title: str
+    columns: list
+    rows: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    def column(self, key):
+        """The values of column ``key``, one per row (None where a row lacks it)."""
+        return [row.get(key) for row in self.rows]
+
+
+def _is_missing(value) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
+def format_value(value, fmt: str = ".3g") -> str:
+    """Format one cell for people: numbers with ``fmt``, infinities as ∞, missing values as —."""
+    if _is_missing(value):
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if isinstance(value, float) and math.isinf(value):
+            return "∞" if value > 0 else "−∞"
+        if isinstance(value, int) and not fmt.endswith("%"):
+            return str(value)
+        return format(value, fmt)
+    return str(value)
+
+
+def _escape_markdown(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def to_markdown(table: Table) -> str:
+    """The table as a GitHub-flavoured Markdown table, with its notes below."""
+    headers = [_escape_markdown(c.header) for c in table.columns]
+    lines = ["| " + " | ".join(headers) + " |"]
+    align = ["---" if _is_text_column(table, c) else "---:" for c in table.columns]
+    lines.append("| " + " | ".join(align) + " |")
+    for row in table.rows:
+        cells = [_escape_markdown(format_value(row.get(c.key), c.fmt)) for c in table.columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    for note in table.notes:
+        lines.append("")
+        lines.append(note)
+    return "\n".join(lines) + "\n"
+
+
+def _is_text_column(table: Table, column: Column) -> bool:
+    values = [v for v in table.column(column.key) if not _is_missing(v)]
+    return bool(values) and all(isinstance(v, str) for v in values)
+
+
+_LATEX_SPECIAL = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "—": "---",
+    "–": "--",
+    "∞": r"$\infty$",
+    "−∞": r"$-\infty$",
+    "≠": r"$\neq$",
+    "≤": r"$\leq$",
+    "≥": r"$\geq$",
+    "ε": r"$\varepsilon$",
+    "Λ": r"$\Lambda$",
+    "±": r"$\pm$",
+    "×": r"$\times$",
+    "−": "-",
+}
+
+
+def latex_escape(text: str) -> str:
+    """Escape ``text`` for LaTeX, mapping the few non-ASCII symbols the tables use."""
+    if text in _LATEX_SPECIAL:
+        return _LATEX_SPECIAL[text]
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+
+
+def to_latex(table: Table) -> str:
+    """The table as a LaTeX ``table`` with a booktabs ``tabular`` (needs ``\\usepackage{booktabs}``)."""
+    spec = "".join("l" if _is_text_column(table, c) else "r" for c in table.columns)
+    out = io.StringIO()
+    out.write("\\begin{table}[t]\n\\centering\n")
+    caption = latex_escape(table.title)
+    if table.notes:
+        caption += " " + " ".join(latex_escape(n) for n in table.notes)
+    out.write(f"\\caption{{{caption}}}\n")
+    out.write(f"\\label{{tab:{table.name}}}\n")
+    out.write(f"\\begin{{tabular}}{{{spec}}}\n\\toprule\n")
+    out.write(" & ".join(latex_escape(c.header) for c in table.columns) + " \\\\\n\\midrule\n")
+    for row in table.rows:
+        cells = [latex_escape(format_value(row.get(c.key), c.fmt)) for c in table.columns]
+        out.write(" & ".join(cells) + " \\\\\n")
+    out.write("\\bottomrule\n\\end{tabular}\n\\end{table}\n")
+    return out.getvalue()
+
+
+def _csv_value(value):
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return int(value)
+    if isinstance(value, float):
+        return repr(value)
+    return value
+
+
+def to_csv(table: Table) -> str:
+    """The table as CSV with the column keys as header and values at full precision."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow([c.key for c in table.columns])
+    for row in table.rows:
+        writer.writerow([_csv_value(row.get(c.key)) for c in table.columns])
+    return out.getvalue()
+
+
+_RENDERERS = {"md": to_markdown, "tex": to_latex, "csv": to_csv}
+
+
+def write_table(table: Table, directory, formats=("md", "tex", "csv")) -> dict:
+    """Write ``table`` as ``NAME.md``, ``NAME.tex`` and ``NAME.csv`` under ``directory``.
+
+    Parameters
+    ----------
+    table : Table
+    directory : path
+    formats : sequence of {"md", "tex", "csv"}
+
+    Returns
+    -------
+    paths : dict
+        Format (``"md"``, ``"tex"``, ``"csv"``) to the path written.
+    """
+    os.makedirs(directory, exist_ok=True)
+    paths = {}
+    for ext in formats:
+        render = _RENDERERS[ext]
+        path = os.path.join(directory, f"{table.name}.{ext}")
+        with open(path, "w", encoding="utf-8", newline="") as fh:
+            fh.write(render(table))
+        paths[ext] = path
+    return paths
