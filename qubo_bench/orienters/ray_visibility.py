@@ -1,0 +1,183 @@
+"""Ray-casting visibility (Takayama et al., JCGT 2014): the side of a patch that sees out is its front.
+
+For each patch, points are sampled on its faces (area-weighted) with random directions; a ray is
+shot to each side of the surface from every point, and the side whose rays escape more often
+(hit nothing) is taken as the front. :func:`visibility_votes` is the per-patch vote, used both by
+the :class:`RayVisibility` orienter and by the sign-aware energy (``qubo_bench.sign_aware``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from qubo_bench.orienters.base import Orienter, extrude_polylines
+from qubo_bench.scoring import face_measures
+
+__all__ = ["visibility_votes", "RayVisibility", "ray_engines"]
+
+# Ray origins leave the surface by this fraction of the bounding-box diagonal, along the normal,
+# so that a ray does not hit the face it starts on (embree works in float32).
+ORIGIN_OFFSET = 1e-5
+
+
+def ray_engines() -> list[str]:
+    """Ray engines usable here: ``"numpy"`` (trimesh's rtree-based one) and ``"embree"`` when
+    the ``embreex`` package is installed."""
+    from trimesh import ray
+
+    return ["numpy", "embree"] if ray.has_embree else ["numpy"]
+
+
+def _intersector(mesh, engine: str):
+    from trimesh.ray import ray_triangle
+
+    if engine == "numpy":
+        return ray_triangle.RayMeshIntersector(mesh), "numpy"
+    available = ray_engines()
+    if engine == "embree" and "embree" not in available:
+        raise ValueError("ray engine 'embree' needs the embreex package")
+    if engine in ("auto", "embree") and "embree" in available:
+        from trimesh.ray import ray_pyembree
+
+        return ray_pyembree.RayMeshIntersector(mesh), "embree"
+    if engine != "auto":
+        raise ValueError(f"unknown ray engine {engine!r}: choose auto, numpy or embree")
+    return ray_triangle.RayMeshIntersector(mesh), "numpy"
+
+
+def _sample_faces(face_patch, weights, n_patches, per_patch, rng):
+    """Pick ``per_patch`` faces in every patch, with probability proportional to ``weights``.
+
+    Returns
+    -------
+    sample_face : (n_patches * per_patch,) int64, patch-major.
+    """
+    order = np.argsort(face_patch, kind="stable")  # (F,) faces grouped by patch
+    patch_sorted = face_patch[order]
+    w = weights[order].astype(np.float64)
+    totals = np.bincount(patch_sorted, weights=w, minlength=n_patches)  # (n,)
+    degenerate = totals[patch_sorted] <= 0  # a patch of zero area: sample its faces uniformly
+    w[degenerate] = 1.0
+    totals = np.bincount(patch_sorted, weights=w, minlength=n_patches)
+    cumulative = np.cumsum(w)
+    start = np.concatenate([[0.0], np.cumsum(totals)[:-1]])  # (n,) mass before each patch
+    ends = patch_sorted + (cumulative - start[patch_sorted]) / totals[patch_sorted]  # (F,) in (p, p+1]
+    ends[np.r_[patch_sorted[1:] != patch_sorted[:-1], True]] = patch_sorted[
+        np.r_[patch_sorted[1:] != patch_sorted[:-1], True]
+    ] + 1.0  # exact patch ends despite rounding
+    keys = np.repeat(np.arange(n_patches), per_patch) + rng.random(n_patches * per_patch)
+    index = np.minimum(np.searchsorted(ends, keys, side="right"), len(order) - 1)
+    return order[index]
+
+
+def visibility_votes(vertices, faces, face_patch, n_patches=None, *, rays_per_patch=64, seed=None, engine="auto"):
+    """Per-patch visibility vote: which side of each patch sees out.
+
+    Parameters
+    ----------
+    vertices : (V, d) float
+        d = 3 for triangles, d = 2 for segments (extruded into quads, rays kept in the plane).
+    faces : (F, 3) or (F, 2) int
+        Faces oriented consistently within each patch (``Patches.oriented_faces``).
+    face_patch : (F,) int
+        Patch of each face.
+    n_patches : int, optional
+        Number of patches; ``face_patch.max() + 1`` by default.
+    rays_per_patch : int
+        Sample points per patch; each shoots one ray to the front and one to the back.
+    seed : int, optional
+        Seed for the sample points and directions.
+    engine : {"auto", "numpy", "embree"}
+        trimesh ray backend; ``auto`` takes embree where installed.
+
+    Returns
+    -------
+    votes : (n,) float64 in [−1, 1]
+        (front escapes − back escapes) / ``rays_per_patch``: positive means the patch, as
+        oriented in ``faces``, faces outward.
+    info : dict
+        ``engine``, ``n_rays``, and per-patch ``front_escapes`` / ``back_escapes`` (n,) int.
+    """
+    import trimesh
+
+    vertices = np.asarray(vertices, dtype=np.float64)
+    faces = np.asarray(faces, dtype=np.int64)
+    face_patch = np.asarray(face_patch, dtype=np.int64)
+    n = int(face_patch.max()) + 1 if n_patches is None else int(n_patches)
+    K = int(rays_per_patch)
+    if K < 1:
+        raise ValueError(f"rays_per_patch must be at least 1, got {rays_per_patch}")
+    rng = np.random.default_rng(seed)
+    dim = vertices.shape[1]
+    if dim == 2:
+        vertices3, triangles, height = extrude_polylines(vertices, faces)
+    else:
+        vertices3, triangles = vertices, faces
+    sample_face = _sample_faces(face_patch, face_measures(vertices, faces), n, K, rng)  # (n K,)
+    m = len(sample_face)
+
+    if dim == 2:
+        a = vertices[faces[sample_face, 0]]  # (m, 2)
+        b = vertices[faces[sample_face, 1]]
+        t = rng.random(m)[:, None]
+        points = np.column_stack([a + t * (b - a), height * rng.uniform(0.2, 0.8, m)])  # (m, 3)
+        along = b - a
+        normals = np.column_stack([along[:, 1], -along[:, 0], np.zeros(m)])  # right of travel
+        angle = rng.uniform(0.0, 2.0 * np.pi, m)
+        directions = np.column_stack([np.cos(angle), np.sin(angle), np.zeros(m)])  # in the plane
+    else:
+        corners = vertices[faces[sample_face]]  # (m, 3, 3)
+        r1, r2 = np.sqrt(rng.random(m))[:, None], rng.random(m)[:, None]
+        points = (1 - r1) * corners[:, 0] + r1 * (1 - r2) * corners[:, 1] + r1 * r2 * corners[:, 2]
+        normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])  # MATH.md §1
+        directions = rng.normal(size=(m, 3))
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    directions *= np.where(np.einsum("ij,ij->i", directions, normals) < 0, -1.0, 1.0)[:, None]
+
+    diagonal = float(np.linalg.norm(np.ptp(vertices3, axis=0))) or 1.0
+    offset = ORIGIN_OFFSET * diagonal * normals
+    origins = np.concatenate([points + offset, points - offset])  # front rays, then back rays
+    rays = np.concatenate([directions, -directions])
+    mesh = trimesh.Trimesh(vertices=vertices3, faces=triangles, process=False, validate=False)
+    intersector, used = _intersector(mesh, engine)
+    hit = np.asarray(intersector.intersects_any(origins, rays), dtype=bool)  # (2m,)
+    patch_of_ray = np.repeat(np.arange(n), K)
+    front = np.bincount(patch_of_ray[~hit[:m]], minlength=n)
+    back = np.bincount(patch_of_ray[~hit[m:]], minlength=n)
+    votes = (front - back) / K
+    return votes, {"engine": used, "n_rays": 2 * m, "front_escapes": front, "back_escapes": back}
+
+
+class RayVisibility(Orienter):
+    """Takayama et al. 2014, per patch: turn each patch so that its more visible side is its front.
+
+    Parameters
+    ----------
+    rays_per_patch : int
+        Sample points per patch, each shooting a ray to both sides.
+    engine : {"auto", "numpy", "embree"}
+        trimesh ray backend.
+    """
+
+    name = "rays"
+
+    def __init__(self, rays_per_patch: int = 64, engine: str = "auto"):
+        self.rays_per_patch = int(rays_per_patch)
+        self.engine = engine
+
+    def _orient(self, instance, seed):
+        from qubo_bench.orientation import face_flips
+        from qubo_bench.patches import extract_patches
+
+        patches = extract_patches(instance)
+        votes, info = visibility_votes(
+            instance.vertices, patches.oriented_faces, patches.face_patch, patches.n_patches,
+            rays_per_patch=self.rays_per_patch, seed=seed, engine=self.engine,
+        )
+        spins = np.where(votes < 0, -1, 1).astype(np.int8)  # a tie keeps the patch as it is
+        return face_flips(patches, spins), {
+            "n_patches": patches.n_patches, "engine": info["engine"], "n_rays": info["n_rays"],
+            "n_ties": int(np.sum(votes == 0)),
+        }

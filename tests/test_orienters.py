@@ -1,0 +1,120 @@
+"""Baseline orienters (trimesh, libigl, ray visibility) on hand-built meshes and polylines."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from qubo_bench.errors import InputError
+from qubo_bench.instance import Instance
+from qubo_bench.orienters import ORIENTERS, get_orienter
+from qubo_bench.orienters.base import extrude_polylines, face_flips_between
+from qubo_bench.orienters.ray_visibility import ray_engines, visibility_votes
+from qubo_bench.patches import extract_patches
+from qubo_bench.scoring import orientation_accuracy
+
+BASELINES = ["trimesh", "igl", "rays"]
+
+
+def _skip_if_unavailable(name):
+    ok, reason = ORIENTERS[name].available()
+    if not ok:
+        pytest.skip(reason)
+
+
+def _scrambled(vertices, faces, seed, share=0.3):
+    """An instance whose faces are randomly reversed; truth_flipped says which."""
+    rng = np.random.default_rng(seed)
+    flipped = rng.random(len(faces)) < share
+    given = faces.copy()
+    given[flipped] = given[flipped, ::-1]
+    return Instance(vertices, given, flipped)
+
+
+def two_spheres(seed=0):
+    """Two disjoint outward spheres, faces scrambled: every baseline should restore them."""
+    a = trimesh.creation.icosphere(2)
+    b = trimesh.creation.icosphere(1, radius=0.5)
+    vertices = np.vstack([a.vertices, b.vertices + [3.0, 0.0, 0.0]])
+    faces = np.vstack([a.faces, b.faces + len(a.vertices)])
+    return _scrambled(vertices, faces, seed)
+
+
+def circle_polyline(seed=0, k=48):
+    """A counter-clockwise circle (outward: normal to the right of travel), scrambled."""
+    t = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
+    vertices = np.column_stack([np.cos(t), np.sin(t)])
+    segments = np.column_stack([np.arange(k), (np.arange(k) + 1) % k])
+    return _scrambled(vertices, segments, seed)
+
+
+@pytest.mark.parametrize("name", BASELINES)
+def test_baseline_restores_closed_bodies(name):
+    _skip_if_unavailable(name)
+    instance = two_spheres(seed=1)
+    result = get_orienter(name).orient(instance, seed=0)
+    assert result.flipped.shape == (instance.n_faces,)
+    assert result.wall_time >= 0.0
+    assert orientation_accuracy(result.flipped, instance.truth_flipped) == 1.0
+
+
+@pytest.mark.parametrize("name", ["igl", "rays"])
+def test_baseline_restores_a_closed_polyline(name):
+    _skip_if_unavailable(name)
+    instance = circle_polyline(seed=2)
+    result = get_orienter(name).orient(instance, seed=0)
+    assert orientation_accuracy(result.flipped, instance.truth_flipped) == 1.0
+
+
+def test_trimesh_on_a_polyline_is_consistent_up_to_sign():
+    # an extruded polyline is open, so fix_normals only makes it consistent (no volume to sign)
+    instance = circle_polyline(seed=3)
+    result = get_orienter("trimesh").orient(instance)
+    accuracy = orientation_accuracy(result.flipped, instance.truth_flipped)
+    assert accuracy in (0.0, 1.0)
+
+
+def test_rays_are_seeded():
+    instance = two_spheres(seed=4)
+    patches = extract_patches(instance)
+    first = visibility_votes(instance.vertices, patches.oriented_faces, patches.face_patch, seed=7, rays_per_patch=16)
+    again = visibility_votes(instance.vertices, patches.oriented_faces, patches.face_patch, seed=7, rays_per_patch=16)
+    np.testing.assert_array_equal(first[1]["front_escapes"], again[1]["front_escapes"])
+
+
+@pytest.mark.parametrize("engine", ["numpy", "embree"])
+def test_votes_see_out_and_not_through(engine):
+    if engine not in ray_engines():
+        pytest.skip("embreex is not installed")
+    outer = trimesh.creation.icosphere(2)
+    inner = trimesh.creation.icosphere(1, radius=0.4)
+    vertices = np.vstack([outer.vertices, inner.vertices])
+    # the outer sphere inside-out, the inner one hidden from both sides
+    faces = np.vstack([outer.faces[:, ::-1], inner.faces + len(outer.vertices)])
+    face_patch = np.repeat([0, 1], [len(outer.faces), len(inner.faces)])
+    votes, info = visibility_votes(vertices, faces, face_patch, seed=0, engine=engine)
+    assert info["engine"] == engine
+    assert votes[0] == -1.0
+    assert votes[1] == 0.0
+
+
+def test_extruded_normals_point_right_of_travel():
+    vertices = np.array([[0.0, 0.0], [1.0, 0.0]])
+    vertices3, triangles, height = extrude_polylines(vertices, np.array([[0, 1]]))
+    corners = vertices3[triangles]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    assert height > 0
+    np.testing.assert_allclose(normals / np.linalg.norm(normals, axis=1, keepdims=True), [[0, -1, 0], [0, -1, 0]])
+
+
+def test_face_flips_between_ignores_rotation():
+    faces = np.array([[0, 1, 2], [3, 4, 5]])
+    after = np.array([[1, 2, 0], [5, 4, 3]])
+    np.testing.assert_array_equal(face_flips_between(faces, after), [False, True])
+
+
+def test_registry_rejects_unknown_names_and_parameters():
+    with pytest.raises(InputError, match="unknown orienter"):
+        get_orienter("nope")
+    with pytest.raises(InputError, match="takes no parameter"):
+        get_orienter("rays", bogus=1)
+    assert get_orienter("rays", rays_per_patch=8).get_params()["rays_per_patch"] == 8
