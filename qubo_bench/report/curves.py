@@ -152,7 +152,7 @@ def tts_vs_n(pair_rows) -> Curve:
         xscale="log",
         yscale="log",
         note="Median over instances of each size; band: median of the per-instance 95 % bootstrap "
-             "intervals. Gaps: TTS99 = ∞ (E* never reached).",
+             "intervals, clipped at the top where unbounded (p = 0 in some resamples). Gaps: TTS99 = ∞.",
     )
 
 

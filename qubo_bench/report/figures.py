@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from qubo_bench.report.curves_data import Curve
 from qubo_bench.report.writers import Column, Table, write_table
@@ -50,6 +51,9 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     fig = new_figure()
     ax = fig.add_subplot()
     styles = styles or series_colors(s.label for s in curve.series)
+    for axis, scale in (("x", curve.xscale), ("y", curve.yscale)):
+        kwargs = {"linthresh": 1e-6} if scale == "symlog" else {}
+        getattr(ax, f"set_{axis}scale")(scale, **kwargs)
     for s in curve.series:
         color, marker = styles.get(s.label, ("black", "o"))
         if curve.kind == "step":
@@ -59,12 +63,20 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
                        edgecolors="none")
         else:
             ax.plot(s.x, s.y, color=color, marker=marker, label=s.label, lw=1.6, ms=5)
+    # Bands are drawn after the lines so that an unbounded upper end (TTS99 = ∞ inside the
+    # interval) can be clipped to the top of the axes the lines set.
+    bottom, top = ax.get_ylim()
+    for s in curve.series:
         if s.lo is not None and s.hi is not None:
-            ok = np.isfinite(s.lo) & np.isfinite(s.hi)
-            ax.fill_between(s.x[ok], s.lo[ok], s.hi[ok], color=color, alpha=0.18, lw=0)
-    for axis, scale in (("x", curve.xscale), ("y", curve.yscale)):
-        kwargs = {"linthresh": 1e-6} if scale == "symlog" else {}
-        getattr(ax, f"set_{axis}scale")(scale, **kwargs)
+            color, _ = styles.get(s.label, ("black", "o"))
+            hi = np.where(np.isposinf(s.hi), top, s.hi)
+            ok = np.isfinite(s.lo) & np.isfinite(hi)
+            ax.fill_between(s.x[ok], s.lo[ok], hi[ok], color=color, alpha=0.18, lw=0)
+            bottom = min(bottom, float(np.min(s.lo[ok]))) if ok.any() else bottom
+    ax.set_ylim(bottom, top)
+    if curve.kind == "step" and curve.xscale == "log":
+        ax.set_xlim(left=1.0)
+    _plain_log_ticks(ax, curve)
     if curve.ylim is not None:
         ax.set_ylim(*curve.ylim)
     ax.set_title(curve.title)
@@ -78,8 +90,22 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     if curve.note:
         fig.text(0.01, 0.005, curve.note, fontsize=7, color="dimgray", ha="left", va="bottom",
                  wrap=True)
-        fig.get_layout_engine().set(rect=(0, 0.04, 1, 0.96))
+        fig.get_layout_engine().set(rect=(0, 0.075, 1, 0.925))
     return fig
+
+
+def _plain_log_ticks(ax, curve: Curve) -> None:
+    """On log axes spanning less than three decades, ticks at 1, 2, 5 × 10^k labelled as plain numbers."""
+    for axis, scale in (("x", curve.xscale), ("y", curve.yscale)):
+        if scale != "log" or curve.empty:
+            continue
+        values = np.concatenate([getattr(s, axis) for s in curve.series])
+        values = values[np.isfinite(values) & (values > 0)]
+        if values.size and values.max() / values.min() < 1000:
+            target = ax.xaxis if axis == "x" else ax.yaxis
+            target.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            target.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+            target.set_minor_formatter(NullFormatter())
 
 
 def save_figure(fig: Figure, directory, name: str) -> list:

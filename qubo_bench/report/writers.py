@@ -76,7 +76,10 @@ def format_value(value, fmt: str = ".3g") -> str:
             return "∞" if value > 0 else "−∞"
         if isinstance(value, int) and not fmt.endswith("%"):
             return str(value)
-        return format(value, fmt)
+        try:
+            return format(value, fmt)
+        except ValueError:  # e.g. an integer format given a float
+            return format(value, ".4g")
     return str(value)
 
 

@@ -1,0 +1,29 @@
+"""``qubo-bench report --db F -o DIR``: tables, figures and galleries of a results store."""
+
+from __future__ import annotations
+
+NAME = "report"
+HELP = "write the tables (Markdown, CSV, LaTeX), figures (PNG, PDF) and galleries of a results store"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--db", required=True, help="results database written by `qubo-bench run`")
+    parser.add_argument("-o", "--output", required=True, metavar="DIR", help="report directory")
+    parser.add_argument("--reference", action="append", metavar="SOLVER",
+                        help="solver whose runs count for the reference optimum (repeatable; default all)")
+    parser.add_argument("--bootstrap", type=int, default=200, metavar="B",
+                        help="bootstrap resamples for the TTS99 intervals (default 200)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    parser.add_argument("--no-gallery", action="store_true", help="skip the picture galleries")
+    parser.add_argument("--gallery-size", type=int, default=3, metavar="K",
+                        help="instances per gallery (default 3)")
+
+
+def run(args) -> int:
+    from qubo_bench.report.build import build_report
+
+    written = build_report(args.db, args.output, references=args.reference, n_boot=args.bootstrap,
+                           seed=args.seed, gallery=not args.no_gallery, gallery_size=args.gallery_size)
+    n_files = len(written["tables"]) + len(written["figures"]) + len(written["galleries"]) + 1
+    print(f"wrote {n_files} files to {args.output}; start at {written['readme']}")
+    return 0

@@ -1,0 +1,245 @@
+"""``qubo-bench report``: every table, figure and gallery of a results store, and the README tying them.
+
+:func:`load_results` reads the store and scores it once with :mod:`qubo_bench.scoring`;
+:func:`build_report` hands that to the table, curve and gallery functions and writes the files.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+from qubo_bench import scoring
+from qubo_bench.campaign.store import ResultStore
+from qubo_bench.errors import InputError
+from qubo_bench.report import curves, tables
+from qubo_bench.report.figures import write_curve
+from qubo_bench.report.writers import to_markdown, write_table
+
+__all__ = ["Results", "load_results", "build_report", "CURVE_FUNCTIONS"]
+
+
+@dataclass
+class Results:
+    """A results store, read and scored.
+
+    Attributes
+    ----------
+    runs : list of dict
+        Raw run records from the store.
+    instances : dict
+        ``instance_key -> record``.
+    environments : dict
+        ``environment_id -> record``.
+    scored : list of dict
+        ``runs`` with ``gap``, ``reached`` and ``reference_energy`` (:func:`scoring.score_runs`).
+    optima : dict
+        ``instance_key -> scoring.Reference``.
+    pairs : list of dict
+        :func:`scoring.solver_instance_table` rows.
+    """
+
+    runs: list
+    instances: dict
+    environments: dict
+    scored: list
+    optima: dict
+    pairs: list
+
+
+def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
+    """Read the store at ``db`` and score it.
+
+    Parameters
+    ----------
+    db : path
+        A results SQLite file written by ``qubo-bench run``.
+    references : collection of str, optional
+        Solvers whose runs count for the reference optimum (all when None; proofs always count).
+    n_boot, seed : int
+        Bootstrap resamples and seed for the TTS99 intervals.
+    """
+    if not os.path.isfile(db):
+        raise InputError(f"{db}: no such results database")
+    with ResultStore(db) as store:
+        runs = store.runs()
+        instances = store.instances()
+        environments = store.environments()
+    if not runs:
+        raise InputError(f"{db}: the results database holds no runs")
+    scored, optima = scoring.score_runs(runs, instances, references)
+    pairs = scoring.solver_instance_table(scored, n_boot=n_boot, seed=seed)
+    return Results(runs, instances, environments, scored, optima, pairs)
+
+
+def assembly_rows(results: Results) -> list:
+    """One row per (instance, assembly method) with its assembly time, from the instance records.
+
+    The campaign stores the assembly it did in each instance's ``meta["assembly"]`` (method and
+    wall time); an instance assembled several ways lists each under ``meta["assembly_times"]``.
+    """
+    rows = []
+    for record in results.instances.values():
+        meta = record.get("meta") or {}
+        timings = meta.get("assembly_times")
+        if isinstance(timings, dict):
+            for method, seconds in timings.items():
+                rows.append({"method": method, "n": record.get("n"), "assembly_time": seconds})
+            continue
+        assembly = meta.get("assembly")
+        if isinstance(assembly, dict) and assembly.get("time") is not None:
+            rows.append({"method": assembly.get("method", "?"), "n": record.get("n"),
+                         "assembly_time": assembly["time"]})
+    return rows
+
+
+#: The figures of a report: name -> function of :class:`Results` returning a Curve.
+CURVE_FUNCTIONS = {
+    "performance_profile": lambda r: curves.performance_profile(r.pairs),
+    "tts_vs_n": lambda r: curves.tts_vs_n(r.pairs),
+    "success_vs_n": lambda r: curves.success_vs_n(r.pairs),
+    "gap_distribution": lambda r: curves.gap_distribution(r.scored),
+    "accuracy_vs_gap": lambda r: curves.accuracy_vs_gap(r.scored),
+    "assembly_time_vs_n": lambda r: curves.assembly_time_vs_n(assembly_rows(r)),
+}
+
+
+def _summary_lines(results: Results, summary_rows) -> list:
+    """Plain-language findings computed from the summary rows."""
+    statuses = {}
+    for run in results.runs:
+        statuses[run["status"]] = statuses.get(run["status"], 0) + 1
+    families = sorted({r["family"] for r in summary_rows if r["family"] is not None})
+    solvers = sorted({r["solver"] for r in summary_rows})
+    proven = sum(ref.proven for ref in results.optima.values())
+    lines = [
+        f"- {len(results.instances)} instances in {len(families)} families, {len(solvers)} solvers or "
+        f"orienters, {len(results.runs)} runs ({', '.join(f'{k}: {v}' for k, v in sorted(statuses.items()))}).",
+        f"- Reference optimum proven on {proven} of {len(results.optima)} instances (the rest: best "
+        "energy found by any run).",
+    ]
+    wrong = {}
+    for row in summary_rows:
+        value = row.get("argmin_wrong")
+        if value is not None and not math.isnan(value):
+            wrong[row["family"]] = value
+    if wrong:
+        bad = [f"{fam} ({share:.0%})" for fam, share in sorted(wrong.items()) if share > 0]
+        good = [fam for fam, share in sorted(wrong.items()) if share == 0]
+        if bad:
+            lines.append("- The energy optimum itself differs from the truth by more than a global flip on "
+                         "a share of the instances of: " + ", ".join(bad) + ". No solver can fix that: it is "
+                         "the Dirichlet energy's error (MATH.md §9), not the search's.")
+        if good:
+            lines.append("- argmin E equals the truth (up to a global flip) on every instance of: "
+                         + ", ".join(good) + ".")
+    by_solver = {}
+    for row in summary_rows:
+        if row.get("success_rate") is not None and not math.isnan(row["success_rate"]):
+            by_solver.setdefault(row["solver"], []).append(row["success_rate"])
+    if by_solver:
+        ranked = sorted(by_solver.items(), key=lambda kv: -sum(kv[1]) / len(kv[1]))
+        lines.append("- Mean success probability over families: " + ", ".join(
+            f"{s} {sum(v) / len(v):.2f}" for s, v in ranked) + ".")
+    return lines
+
+
+def _figure_section(names) -> list:
+    lines = ["## Figures", ""]
+    for name in names:
+        lines.append(f"![{name}](figures/{name}.png)")
+        lines.append("")
+        lines.append(f"[PDF](figures/{name}.pdf) · [data](figures/{name}.csv)")
+        lines.append("")
+    return lines
+
+
+def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=True,
+                 gallery_size=3) -> dict:
+    """Write the report of the store ``db`` into ``out_dir``.
+
+    Parameters
+    ----------
+    db : path
+    out_dir : path
+    references : collection of str, optional
+        Solvers whose runs count for the reference optimum.
+    n_boot, seed : int
+        Bootstrap resamples and seed of the TTS99 intervals.
+    gallery : bool
+        Draw the 2D and 3D picture galleries (needs the instances' generators or files).
+    gallery_size : int
+        Instances per gallery.
+
+    Returns
+    -------
+    dict
+        ``"tables"``, ``"figures"``, ``"galleries"``: lists of written paths; ``"readme"``.
+    """
+    results = load_results(db, references=references, n_boot=n_boot, seed=seed)
+    os.makedirs(out_dir, exist_ok=True)
+    table_dir = os.path.join(out_dir, "tables")
+    figure_dir = os.path.join(out_dir, "figures")
+
+    summary = tables.summary(results.scored, results.instances, results.optima, n_boot=n_boot, seed=seed)
+    campaign = [tables.campaign_instances(results.instances), tables.campaign_solvers(results.runs),
+                tables.environments(results.environments)]
+    detail = [tables.per_instance(results.scored, results.instances, results.optima),
+              tables.per_solver_instance(results.pairs)]
+    extra = _orienter_tables(results)
+    written = {"tables": [], "figures": [], "galleries": []}
+    for table in [summary, *extra, *detail, *campaign]:
+        written["tables"].extend(write_table(table, table_dir).values())
+
+    figure_names = []
+    for name, compute in CURVE_FUNCTIONS.items():
+        written["figures"].extend(write_curve(compute(results), figure_dir))
+        figure_names.append(name)
+
+    gallery_lines = []
+    if gallery:
+        from qubo_bench.report import gallery as gallery_module
+
+        for entry in gallery_module.report_galleries(results, os.path.join(out_dir, "gallery"),
+                                                     per_gallery=gallery_size):
+            written["galleries"].extend(entry["paths"])
+            png = os.path.relpath(entry["paths"][0], out_dir)
+            gallery_lines += [f"### {entry['title']}", "", entry["caption"], "", f"![{entry['title']}]({png})", ""]
+
+    lines = ["# qubo-bench report", "", f"Results store: `{os.path.basename(db)}`. Regenerate with "
+             f"`qubo-bench report --db {os.path.basename(db)} -o {os.path.basename(os.path.normpath(out_dir))}`.",
+             "", "## Summary", ""]
+    lines += _summary_lines(results, summary.rows)
+    lines += ["", "### Per family and solver", "", to_markdown(summary),
+              "Also as [CSV](tables/summary.csv) and [LaTeX](tables/summary.tex) (booktabs); per instance "
+              "in [instances.csv](tables/instances.csv), per instance and solver in "
+              "[solver_instance.csv](tables/solver_instance.csv).", ""]
+    for table in extra:
+        lines += [f"### {table.title}", "", to_markdown(table),
+                  f"[CSV](tables/{table.name}.csv) · [LaTeX](tables/{table.name}.tex)", ""]
+    lines += _figure_section(figure_names)
+    if gallery_lines:
+        lines += ["## Galleries", ""] + gallery_lines
+    lines += ["## What the campaign was", ""]
+    for table in campaign:
+        lines += [f"### {table.title}", "", to_markdown(table)]
+    readme = os.path.join(out_dir, "README.md")
+    with open(readme, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(lines).rstrip() + "\n")
+    written["readme"] = readme
+    return written
+
+
+def _orienter_tables(results: Results) -> list:
+    """The orienter accuracy table (issue 7) when the campaign ran orienters beside the solvers."""
+    if not any(run.get("kind") == "orienter" for run in results.runs):
+        return []
+    try:
+        from qubo_bench.orienters import evaluate
+    except ImportError:
+        return []
+    table_function = getattr(evaluate, "accuracy_table", None)
+    if table_function is None:
+        return []
+    return [table_function(results.scored)]

@@ -1,0 +1,216 @@
+"""The report's tables, computed by :mod:`qubo_bench.scoring` and labelled for people here.
+
+Nothing is recomputed: each function calls the scoring function that owns the numbers and only
+chooses columns, headers and formats (:class:`~qubo_bench.report.writers.Table`).
+"""
+
+from __future__ import annotations
+
+from qubo_bench import scoring
+from qubo_bench.report.writers import Column, Table
+
+__all__ = ["summary", "per_instance", "per_solver_instance", "campaign_instances", "campaign_solvers",
+           "environments", "json_key"]
+
+SUMMARY_HEADERS = {
+    "family": Column("family", "family", ""),
+    "solver": Column("solver", "solver", ""),
+    "instances": Column("instances", "instances", "d"),
+    "runs": Column("runs", "runs", "d"),
+    "mean_gap": Column("mean_gap", "mean gap", ".3g"),
+    "success_rate": Column("success_rate", "P(success)", ".2f"),
+    "median_tts99": Column("median_tts99", "median TTS99 [s]", ".3g"),
+    "proof_rate": Column("proof_rate", "proof rate", ".2f"),
+    "accuracy": Column("accuracy", "GT acc.", ".3f"),
+    "accuracy_up_to_flip": Column("accuracy_up_to_flip", "GT acc. (up to flip)", ".3f"),
+    "argmin_wrong": Column("argmin_wrong", "argmin E ≠ truth", ".2f"),
+}
+
+
+def summary(scored_runs, instances, optima, *, n_boot=200, seed=0) -> Table:
+    """The main table, per family × solver: :func:`qubo_bench.scoring.summary_table`.
+
+    Parameters
+    ----------
+    scored_runs, instances, optima
+        As returned by :func:`qubo_bench.scoring.score_runs` and the store.
+    n_boot, seed : int
+        Bootstrap resamples and seed of the TTS99 intervals (the table is deterministic).
+    """
+    rows = scoring.summary_table(scored_runs, instances, optima, n_boot=n_boot, seed=seed)
+    return Table(
+        name="summary",
+        title="Per family and solver: mean relative gap, success probability, median TTS99, proof "
+              "rate, ground-truth accuracy, and share of instances whose energy optimum differs "
+              "from the truth by more than a global flip.",
+        columns=[SUMMARY_HEADERS[key] for key in scoring.SUMMARY_COLUMNS],
+        rows=rows,
+        notes=["GT acc.: area-weighted (length-weighted in 2D) share of faces oriented as in the "
+               "truth, global sign chosen by the winding number; up to flip: max(a, 1 − a). "
+               "argmin E ≠ truth is a property of the family (the reference optimum against the "
+               "truth), repeated on each of its rows. — marks a value that does not apply "
+               "(no ground truth, no solution)."],
+    )
+
+
+def per_instance(scored_runs, instances, optima) -> Table:
+    """One row per instance: :func:`qubo_bench.scoring.instance_table`."""
+    rows = scoring.instance_table(scored_runs, instances, optima)
+    return Table(
+        name="instances",
+        title="Instances: size, reference optimum E* (proven or best found), and whether argmin E "
+              "differs from the truth.",
+        columns=[
+            Column("instance", "instance", ""),
+            Column("family", "family", ""),
+            Column("n", "n", "d"),
+            Column("reference_energy", "E*", ".6g"),
+            Column("reference_proven", "proven", ""),
+            Column("reference_solver", "found by", ""),
+            Column("argmin_differs_from_truth", "argmin E ≠ truth", ""),
+        ],
+        rows=rows,
+    )
+
+
+def per_solver_instance(pair_rows) -> Table:
+    """One row per (instance, solver): :func:`qubo_bench.scoring.solver_instance_table` rows."""
+    return Table(
+        name="solver_instance",
+        title="Per instance and solver: success probability, TTS99 with its 95 % bootstrap "
+              "interval, median time, proof rate and accuracy.",
+        columns=[
+            Column("instance", "instance", ""),
+            Column("family", "family", ""),
+            Column("n", "n", "d"),
+            Column("solver", "solver", ""),
+            Column("runs", "runs", "d"),
+            Column("errors", "errors", "d"),
+            Column("timeouts", "timeouts", "d"),
+            Column("success_probability", "P(success)", ".2f"),
+            Column("tts99", "TTS99 [s]", ".3g"),
+            Column("tts99_low", "TTS99 low [s]", ".3g"),
+            Column("tts99_high", "TTS99 high [s]", ".3g"),
+            Column("median_time", "median time [s]", ".3g"),
+            Column("proof_rate", "proof rate", ".2f"),
+            Column("mean_gap", "mean gap", ".3g"),
+            Column("accuracy", "GT acc.", ".3f"),
+            Column("accuracy_up_to_flip", "GT acc. (up to flip)", ".3f"),
+        ],
+        rows=pair_rows,
+    )
+
+
+# ------------------------------------------------------------------ what the campaign was
+
+
+def _span(values) -> str:
+    values = sorted(v for v in values if v is not None)
+    if not values:
+        return "—"
+    return str(values[0]) if values[0] == values[-1] else f"{values[0]}–{values[-1]}"
+
+
+def _instance_params(record) -> dict:
+    """Generator parameters of an instance record (its ``meta``), without bookkeeping keys."""
+    meta = record.get("meta") or {}
+    params = meta.get("params") if isinstance(meta.get("params"), dict) else {
+        k: v for k, v in meta.items() if k not in ("family", "seed", "source", "assembly")}
+    return {k: v for k, v in params.items() if isinstance(v, (int, float, str, bool))}
+
+
+def campaign_instances(instances) -> Table:
+    """Instance sets by family: how many, dimension, n and face ranges, seeds and parameter values."""
+    by_family = {}
+    for record in instances.values():
+        by_family.setdefault(record.get("family") or "file", []).append(record)
+    rows = []
+    for family, records in sorted(by_family.items()):
+        params = {}
+        for record in records:
+            for key, value in _instance_params(record).items():
+                params.setdefault(key, set()).add(value)
+        seeds = [(r.get("meta") or {}).get("seed") for r in records]
+        rows.append({
+            "family": family,
+            "dim": _span(r.get("dim") for r in records),
+            "instances": len(records),
+            "n": _span(r.get("n") for r in records),
+            "faces": _span(r.get("n_faces") for r in records),
+            "seeds": _span(s for s in seeds if isinstance(s, int)),
+            "parameters": "; ".join(f"{k} ∈ {{{', '.join(map(str, sorted(v, key=str)))}}}"
+                                    for k, v in sorted(params.items())) or "—",
+        })
+    return Table(
+        name="campaign_instances",
+        title="Instances of the campaign, by family.",
+        columns=[Column("family", "family", ""), Column("dim", "dim", ""),
+                 Column("instances", "instances", "d"), Column("n", "n (patches)", ""),
+                 Column("faces", "faces", ""), Column("seeds", "seeds", ""),
+                 Column("parameters", "generator parameters", "")],
+        rows=rows,
+    )
+
+
+def campaign_solvers(runs) -> Table:
+    """Solvers (and orienters) of the campaign: parameters, repetitions, time limit, run statuses."""
+    by_solver = {}
+    for run in runs:
+        by_solver.setdefault(run["solver"], []).append(run)
+    rows = []
+    for label, group in sorted(by_solver.items()):
+        statuses = {}
+        for run in group:
+            statuses[run["status"]] = statuses.get(run["status"], 0) + 1
+        params = {json_key(run.get("params")) for run in group}
+        rows.append({
+            "solver": label,
+            "kind": group[0].get("kind", "solver"),
+            "name": group[0].get("solver_name") or label,
+            "params": " | ".join(sorted(params)),
+            "seeds": len({run.get("seed") for run in group}),
+            "time_limit": _span(run.get("time_limit") for run in group),
+            "runs": len(group),
+            "statuses": ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())),
+        })
+    return Table(
+        name="campaign_solvers",
+        title="Solvers and orienters of the campaign: parameters, seeds per instance, time limit "
+              "per run [s], and run statuses.",
+        columns=[Column("solver", "label", ""), Column("kind", "kind", ""), Column("name", "solver", ""),
+                 Column("params", "parameters", ""), Column("seeds", "seeds", "d"),
+                 Column("time_limit", "time limit [s]", ""), Column("runs", "runs", "d"),
+                 Column("statuses", "statuses", "")],
+        rows=rows,
+    )
+
+
+def json_key(params) -> str:
+    """Parameters as a short ``k=v`` string, sorted by key (``—`` when there are none)."""
+    if not params:
+        return "—"
+    return ", ".join(f"{k}={v}" for k, v in sorted(params.items()))
+
+
+def environments(environments_by_id) -> Table:
+    """Machines and package versions the runs were recorded on."""
+    rows = []
+    for env_id, env in sorted(environments_by_id.items()):
+        machine = env.get("machine") or {}
+        packages = env.get("packages") or {}
+        rows.append({
+            "environment": env_id,
+            "python": env.get("python"),
+            "platform": env.get("platform"),
+            "machine": f"{machine.get('architecture', '?')}, {machine.get('cpu_count', '?')} CPUs"
+                       + (f", {machine['processor']}" if machine.get("processor") else ""),
+            "packages": ", ".join(f"{k} {v}" for k, v in sorted(packages.items()) if v),
+        })
+    return Table(
+        name="environments",
+        title="Environments (package versions and machine) the runs were recorded on.",
+        columns=[Column("environment", "id", ""), Column("python", "Python", ""),
+                 Column("platform", "platform", ""), Column("machine", "machine", ""),
+                 Column("packages", "packages", "")],
+        rows=rows,
+    )
