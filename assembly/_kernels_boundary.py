@@ -1,0 +1,275 @@
+"""Numba kernels of the boundary method (MATH.md §3–§5): segment pairs in 3D, endpoint charges in 2D.
+
+Private: arrays in, arrays out, no validation. Work is split into *items*, runs of consecutive
+pieces (segments or endpoints) of one patch, pieces sorted by patch. Item ``t`` pairs each of its
+pieces ``k`` with every piece ``l ≥ k`` and accumulates into its own row ``out[t, patch(l)]``, so
+the parallel loop has no races and the result does not depend on the number of threads. The
+caller reduces items to patch rows. Since ``patch(l) ≥ patch(k)``, only the upper triangle is
+filled; a pair inside one patch is counted twice (it stands for (k, l) and (l, k)).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from assembly.constants import PARALLEL_SINE
+
+
+@njit(cache=True)
+def _line_integral(px, py, pz, cx, cy, cz, dx, dy, dz, length, eps2):
+    """∫₀¹ dv / sqrt(|p − c − v·d|² + ε²): the softened inner integral over one segment.
+
+    MATH.md §3 gives (1/L)[asinh((L²v − q·d)/(L h))]₀¹. The asinh difference cancels badly
+    when p lies beyond an end of the segment near its line, so those cases use the equivalent
+    log1p form, in which every term is positive.
+    """
+    qx = px - cx
+    qy = py - cy
+    qz = pz - cz
+    qd = qx * dx + qy * dy + qz * dz
+    l2 = length * length
+    s0 = -qd / length  # arc position of the segment's start, relative to p's foot on the line
+    s1 = length + s0
+    r0 = math.sqrt(qx * qx + qy * qy + qz * qz + eps2)
+    ex = qx - dx
+    ey = qy - dy
+    ez = qz - dz
+    r1 = math.sqrt(ex * ex + ey * ey + ez * ez + eps2)
+    if s0 >= 0.0:
+        return math.log1p((length + (l2 - 2.0 * qd) / (r0 + r1)) / (s0 + r0)) / length
+    if s1 <= 0.0:
+        return math.log1p((length + (2.0 * qd - l2) / (r0 + r1)) / (r1 - s1)) / length
+    # p's foot lies on the segment: h² = (perpendicular distance)² + ε², via the cross product.
+    cx_ = qy * dz - qz * dy
+    cy_ = qz * dx - qx * dz
+    cz_ = qx * dy - qy * dx
+    h = math.sqrt((cx_ * cx_ + cy_ * cy_ + cz_ * cz_) / l2 + eps2)
+    return (math.asinh(s1 / h) + math.asinh(-s0 / h)) / length
+
+
+@njit(cache=True)
+def _point_segment_distance(px, py, pz, cx, cy, cz, dx, dy, dz, l2):
+    qx = px - cx
+    qy = py - cy
+    qz = pz - cz
+    t = (qx * dx + qy * dy + qz * dz) / l2
+    t = min(1.0, max(0.0, t))
+    rx = qx - t * dx
+    ry = qy - t * dy
+    rz = qz - t * dz
+    return math.sqrt(rx * rx + ry * ry + rz * rz)
+
+
+@njit(cache=True)
+def _softened_antiderivative(x, e2):
+    """G(x) = x·asinh(x/e) − sqrt(x² + e²), with G'' = 1/sqrt(x² + e²)."""
+    return x * math.asinh(x / math.sqrt(e2)) - math.sqrt(x * x + e2)
+
+
+@njit(cache=True)
+def _parallel_pair(a, da, la, c, db, eps2, tol2):
+    """Closed form of the softened Neumann integral of two parallel segments.
+
+    With both on one axis (unit t = da/la) and perpendicular offset ρ, the kernel is
+    1/sqrt((s − s')² + ρ² + ε²), and ∫_0^la ∫_b0^b1 = G(la−b0) − G(−b0) − G(la−b1) + G(−b1)
+    with e² = ρ² + ε². A segment with itself gives MATH.md §3's 2[ℓ asinh(ℓ/ε) − sqrt(ℓ²+ε²) + ε].
+
+    Returns
+    -------
+    value : float
+        ∫∫ dl·dl′ / sqrt(r² + ε²).
+    shared : float
+        Signed length of geometric overlap (+ same direction), when the offset is ≤ sqrt(tol2).
+    """
+    tx = da[0] / la
+    ty = da[1] / la
+    tz = da[2] / la
+    wx = c[0] - a[0]
+    wy = c[1] - a[1]
+    wz = c[2] - a[2]
+    b0 = wx * tx + wy * ty + wz * tz
+    b1 = b0 + db[0] * tx + db[1] * ty + db[2] * tz
+    direction = 1.0 if b1 > b0 else -1.0
+    if b1 < b0:
+        b0, b1 = b1, b0
+    px = wy * tz - wz * ty
+    py = wz * tx - wx * tz
+    pz = wx * ty - wy * tx
+    offset2 = px * px + py * py + pz * pz
+    e2 = offset2 + eps2
+    value = (
+        _softened_antiderivative(la - b0, e2)
+        - _softened_antiderivative(-b0, e2)
+        - _softened_antiderivative(la - b1, e2)
+        + _softened_antiderivative(-b1, e2)
+    )
+    shared = 0.0
+    if offset2 <= tol2:
+        shared = max(0.0, min(la, b1) - max(0.0, b0))
+    return direction * value, direction * shared
+
+
+@njit(cache=True)
+def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, eta, max_depth,
+                  stack_lo, stack_hi, stack_depth):
+    """Softened Neumann integral ∫∫ dl·dl′/sqrt(r² + ε²) of segments k and l (MATH.md §3, §5).
+
+    The shorter segment is the outer one (Gauss–Legendre, bisected adaptively until the softened
+    distance to the other is ≥ eta × sub-length); the inner integral is closed form. Near
+    parallel pairs use the closed form of ``_parallel_pair``.
+
+    Returns
+    -------
+    value : float
+    shared : float
+        Signed coincident length (only parallel pairs can have one).
+    n_evaluations : int
+        Outer sub-intervals evaluated (closed-form pairs count one).
+    """
+    if lengths[l] < lengths[k]:
+        k, l = l, k
+    a = starts[k]
+    da = vectors[k]
+    la = lengths[k]
+    c = starts[l]
+    db = vectors[l]
+    lb = lengths[l]
+    dot = da[0] * db[0] + da[1] * db[1] + da[2] * db[2]
+    if dot == 0.0:  # dl·dl′ vanishes identically
+        return 0.0, 0.0, 0
+    lb2 = lb * lb
+    crx = da[1] * db[2] - da[2] * db[1]
+    cry = da[2] * db[0] - da[0] * db[2]
+    crz = da[0] * db[1] - da[1] * db[0]
+    if crx * crx + cry * cry + crz * crz <= (PARALLEL_SINE * la * lb) ** 2:
+        gap = _point_segment_distance(a[0] + 0.5 * da[0], a[1] + 0.5 * da[1], a[2] + 0.5 * da[2],
+                                      c[0], c[1], c[2], db[0], db[1], db[2], lb2) - 0.5 * la
+        if gap <= 0.0 or gap * gap + eps2 < (eta * la) ** 2:
+            value, shared = _parallel_pair(a, da, la, c, db, eps2, tol2)
+            return value, shared, 1
+    total = 0.0
+    n_evaluations = 0
+    top = 0
+    stack_lo[0] = 0.0
+    stack_hi[0] = 1.0
+    stack_depth[0] = 0
+    while top >= 0:
+        u0 = stack_lo[top]
+        u1 = stack_hi[top]
+        depth = stack_depth[top]
+        top -= 1
+        sub_length = (u1 - u0) * la
+        um = 0.5 * (u0 + u1)
+        gap = _point_segment_distance(a[0] + um * da[0], a[1] + um * da[1], a[2] + um * da[2],
+                                      c[0], c[1], c[2], db[0], db[1], db[2], lb2) - 0.5 * sub_length
+        gap = max(gap, 0.0)
+        if depth < max_depth and gap * gap + eps2 < (eta * sub_length) ** 2:
+            top += 1
+            stack_lo[top] = um
+            stack_hi[top] = u1
+            stack_depth[top] = depth + 1
+            top += 1
+            stack_lo[top] = u0
+            stack_hi[top] = um
+            stack_depth[top] = depth + 1
+            continue
+        partial = 0.0
+        for g in range(nodes.shape[0]):
+            u = u0 + (u1 - u0) * nodes[g]
+            partial += weights[g] * _line_integral(a[0] + u * da[0], a[1] + u * da[1], a[2] + u * da[2],
+                                                   c[0], c[1], c[2], db[0], db[1], db[2], lb, eps2)
+        total += (u1 - u0) * partial
+        n_evaluations += 1
+    return dot * total, 0.0, n_evaluations
+
+
+@njit(parallel=True, cache=True)
+def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches,
+                       eps2, tol2, nodes, weights, eta, max_depth):
+    """All segment pairs (k ≤ l), accumulated per item (see the module docstring).
+
+    Parameters
+    ----------
+    starts, vectors : (m, 3) float64
+        Segment k is starts[k] + u·vectors[k], u ∈ [0, 1]; segments sorted by patch.
+    lengths : (m,) float64, all > 0
+    segment_patch : (m,) int64, non-decreasing
+    item_first, item_stop : (T,) int64
+        Item t covers segments item_first[t] ≤ k < item_stop[t], all of one patch.
+
+    Returns
+    -------
+    neumann : (T, n_patches) float64
+        Σ of softened Neumann integrals (without the 1/4π).
+    shared : (T, n_patches) float64
+        Σ of signed coincident lengths.
+    n_evaluations : (T,) int64
+        Outer quadrature sub-intervals evaluated.
+    """
+    n_items = item_first.shape[0]
+    m = starts.shape[0]
+    neumann = np.zeros((n_items, n_patches))
+    shared = np.zeros((n_items, n_patches))
+    n_evaluations = np.zeros(n_items, dtype=np.int64)
+    for item in prange(n_items):
+        stack_lo = np.empty(max_depth + 2)
+        stack_hi = np.empty(max_depth + 2)
+        stack_depth = np.empty(max_depth + 2, dtype=np.int64)
+        count = 0
+        for k in range(item_first[item], item_stop[item]):
+            patch_k = segment_patch[k]
+            for l in range(k, m):
+                value, overlap, n = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes,
+                                                  weights, eta, max_depth, stack_lo, stack_hi, stack_depth)
+                patch_l = segment_patch[l]
+                if l != k and patch_l == patch_k:
+                    value *= 2.0
+                    overlap *= 2.0
+                neumann[item, patch_l] += value
+                shared[item, patch_l] += overlap
+                count += n
+        n_evaluations[item] = count
+    return neumann, shared, n_evaluations
+
+
+@njit(parallel=True, cache=True)
+def _endpoint_items_2d(points, charge, endpoint_patch, item_first, item_stop, n_patches, eps2, tol2):
+    """All endpoint pairs (a ≤ b) of the 2D charge formula (MATH.md §4, §5), per item.
+
+    Parameters
+    ----------
+    points : (m, 2) float64
+        Endpoint positions, sorted by patch.
+    charge : (m,) float64
+        +1 at a polyline's end, −1 at its start.
+    endpoint_patch : (m,) int64, non-decreasing
+
+    Returns
+    -------
+    log_sum : (T, n_patches) float64
+        Σ c_a c_b · ½ ln(r² + ε²).
+    coincident : (T, n_patches) float64
+        Σ c_a c_b over pairs with r² ≤ tol2 (a point with itself included).
+    """
+    n_items = item_first.shape[0]
+    m = points.shape[0]
+    log_sum = np.zeros((n_items, n_patches))
+    coincident = np.zeros((n_items, n_patches))
+    for item in prange(n_items):
+        for a in range(item_first[item], item_stop[item]):
+            patch_a = endpoint_patch[a]
+            for b in range(a, m):
+                dx = points[a, 0] - points[b, 0]
+                dy = points[a, 1] - points[b, 1]
+                r2 = dx * dx + dy * dy
+                product = charge[a] * charge[b]
+                value = product * 0.5 * math.log(r2 + eps2)
+                same = product if r2 <= tol2 else 0.0
+                patch_b = endpoint_patch[b]
+                if b != a and patch_b == patch_a:
+                    value *= 2.0
+                    same *= 2.0
+                log_sum[item, patch_b] += value
+                coincident[item, patch_b] += same
+    return log_sum, coincident
