@@ -1,0 +1,118 @@
+"""``qubo-bench orient``: orient a mesh or polyline file and write it back in the same polygons."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+from qubo_bench.errors import InputError
+
+NAME = "orient"
+HELP = "orient the facets of a mesh or polyline (Dirichlet energy, sign-aware energy or a baseline) and write it"
+
+ENERGIES = ("dirichlet", "dirichlet+rays")
+BASELINES = ("trimesh", "igl", "rays")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("input", metavar="IN", help="mesh (OBJ, OFF, PLY, STL, ...), SVG/DXF polylines or instance .npz")
+    parser.add_argument("-o", "--output", required=True, metavar="OUT", help="output file; the format follows its suffix")
+    parser.add_argument("--energy", choices=ENERGIES, default="dirichlet", help="energy to minimize (default: dirichlet)")
+    parser.add_argument("--baseline", choices=BASELINES, default=None, help="use a baseline orienter instead of an energy")
+    parser.add_argument("--solver", default="exhaustive", help="QUBO solver for the energy (default: exhaustive)")
+    parser.add_argument("--eps", type=float, default=None, help="softening length relative to the bounding-box diagonal")
+    parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 1)")
+    parser.add_argument("--time-limit", type=float, default=None, help="solver time limit in seconds")
+    parser.add_argument("--seed", type=int, default=0, help="seed for the solver and the rays (default 0)")
+    parser.add_argument(
+        "--weld", type=float, default=None,
+        help="merge vertices closer than this times the bounding-box diagonal before orienting "
+        "(default: exact duplicates for STL, which never shares vertices; none otherwise)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def _orienter(args):
+    from qubo_bench.orienters import get_orienter
+
+    if args.baseline is not None:
+        return get_orienter(args.baseline)
+    params = {"solver": args.solver, "time_limit": args.time_limit}
+    if args.eps is not None:
+        params["eps"] = args.eps
+    if args.lam is not None:
+        if args.energy != "dirichlet+rays":
+            raise InputError("--lam applies to --energy dirichlet+rays only")
+        params["lam"] = args.lam
+    return get_orienter(args.energy, **params)
+
+
+def _welded_for_orienting(instance, weld):
+    """The instance to orient: welded when asked, degenerate faces left out.
+
+    Returns
+    -------
+    work : Instance
+        Same faces row for row as ``instance``, except the ``kept`` ones only.
+    kept : (F,) bool
+    """
+    from qubo_bench.geometry_io import degenerate_face_mask, weld_vertices
+    from qubo_bench.instance import Instance
+
+    if weld is None:
+        return instance, np.ones(instance.n_faces, bool)
+    welded = weld_vertices(instance, weld)
+    kept = ~degenerate_face_mask(welded.vertices, welded.faces)
+    if not kept.any():
+        raise InputError("every face is degenerate after welding; use a smaller --weld")
+    return Instance(welded.vertices, welded.faces[kept], meta=dict(instance.meta)), kept
+
+
+def run(args) -> int:
+    from qubo_bench.geometry_io import WRITE_FORMATS, load_geometry, write_geometry
+
+    def say(text):
+        if not args.quiet:
+            print(text, file=sys.stderr if text.startswith("...") else sys.stdout, flush=True)
+
+    out_format = os.path.splitext(args.output)[1].lower().lstrip(".")
+    if out_format not in WRITE_FORMATS:
+        raise InputError(f"{args.output}: cannot write format '.{out_format}' (choose one of {', '.join(WRITE_FORMATS)})")
+    orienter = _orienter(args)
+    start = time.perf_counter()
+    instance = load_geometry(args.input)
+    weld = args.weld
+    if weld is None and args.input.lower().endswith(".stl"):
+        weld = 0.0
+    work, kept = _welded_for_orienting(instance, weld)
+    read_time = time.perf_counter() - start
+    if work.n_faces >= 20000:
+        say(f"... {work.n_faces} faces: extracting patches and assembling; this may take a while")
+
+    result = orienter.orient(work, seed=args.seed)
+    flipped = np.zeros(instance.n_faces, bool)
+    flipped[kept] = result.flipped
+
+    start = time.perf_counter()
+    write_geometry(instance, args.output, faces_flipped=flipped)
+    write_time = time.perf_counter() - start
+
+    info = result.info
+    stages = {"read": read_time, **info.get("stage_times", {"orient": result.wall_time}), "write": write_time}
+    n_polygons = instance.n_faces if instance.face_source is None else len(np.unique(instance.face_source))
+    shape = f"{n_polygons} polygons, {instance.n_faces} triangles" if n_polygons != instance.n_faces else f"{instance.n_faces} faces"
+    say(f"{args.input} -> {args.output}: {shape}, {instance.dim}D")
+    say(f"orienter: {orienter.label}")
+    if "n_patches" in info:
+        say(f"patches: {info['n_patches']}")
+    say(f"faces flipped: {int(flipped.sum())} of {instance.n_faces}")
+    if "energy" in info:
+        proof = "proven optimal" if info.get("proven_optimal") else "not proven optimal"
+        say(f"energy: {info['energy']:.10g} ({proof}, solver {info.get('solver')}, status {info.get('status')})")
+    if "global_sign" in info:
+        say(f"global sign: {info['global_sign']}")
+    say("time: " + ", ".join(f"{name} {seconds:.3f}s" for name, seconds in stages.items()))
+    return 0

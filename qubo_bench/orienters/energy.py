@@ -1,0 +1,172 @@
+"""Energy orienters: patches → Q (+ a visibility field) → a QUBO solver → the outward global sign.
+
+:func:`orient_by_energy` is the one pipeline; the ``dirichlet`` and ``dirichlet+rays`` orienters
+and ``qubo-bench orient`` all call it, and it reports the time of every stage.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from qubo_bench.errors import InputError
+from qubo_bench.orienters.base import Orienter
+from qubo_bench.sign_aware import DEFAULT_LAMBDA
+
+__all__ = ["orient_by_energy", "DirichletOrienter", "SignAwareOrienter", "ENERGIES"]
+
+ENERGIES = ("dirichlet", "dirichlet+rays")
+
+
+def orient_by_energy(
+    instance, *, energy="dirichlet", solver="exhaustive", eps=None, method="boundary", lam=DEFAULT_LAMBDA,
+    rays_per_patch=64, time_limit=None, seed=None,
+):
+    """Orient ``instance`` by minimizing an energy over patch signs.
+
+    Parameters
+    ----------
+    instance : Instance
+    energy : {"dirichlet", "dirichlet+rays"}
+        The Dirichlet energy alone (its global sign is then chosen by the winding number), or
+        with the visibility field of :mod:`qubo_bench.sign_aware` (which sets the sign itself).
+    solver : str
+        A registered QUBO solver.
+    eps : float, optional
+        Softening length relative to the bounding-box diagonal; the assembly default if None.
+    method : {"boundary", "quadrature"}
+        Assembly method.
+    lam : float
+        λ of the sign-aware energy.
+    rays_per_patch : int
+        Rays per patch for the visibility votes.
+    time_limit : float, optional
+        Solver time limit in seconds.
+    seed : int, optional
+        Seed of the solver and of the rays.
+
+    Returns
+    -------
+    flipped : (F,) bool
+    info : dict
+        ``n_patches``, ``energy``, ``proven_optimal``, ``status``, ``solver``, ``global_sign``
+        and ``stage_times`` (seconds per stage).
+    """
+    from qubo_bench.energy import assemble_instance
+    from qubo_bench.orientation import face_flips, outward_spins
+    from qubo_bench.sign_aware import sign_aware_problem
+    from solvers.harness import run as run_solver
+    from solvers.registry import get_solver
+
+    if energy not in ENERGIES:
+        raise InputError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGIES)}")
+    stages = {}
+    clock = time.perf_counter()
+
+    def lap(stage):
+        nonlocal clock
+        now = time.perf_counter()
+        stages[stage] = now - clock
+        clock = now
+
+    kwargs = {"method": method} if eps is None else {"method": method, "eps": eps}
+    model = assemble_instance(instance, **kwargs)
+    patches, problem = model.patches, model.problem
+    lap("assemble")
+    if energy == "dirichlet+rays":
+        from qubo_bench.orienters.ray_visibility import visibility_votes
+
+        votes, _ = visibility_votes(
+            instance.vertices, patches.oriented_faces, patches.face_patch, patches.n_patches,
+            rays_per_patch=rays_per_patch, seed=seed,
+        )
+        problem = sign_aware_problem(problem, votes, lam)
+        lap("rays")
+    qubo_solver = get_solver(solver)
+    result = run_solver(qubo_solver, problem, time_limit=time_limit, seed=seed)
+    lap("solve")
+    if result.status not in ("ok", "timeout"):
+        reason = result.info.get("reason") or result.info.get("error") or result.status
+        raise InputError(
+            f"solver {solver!r} could not solve {patches.n_patches} patches ({reason}); "
+            "try --solver cpsat (exact, larger sizes) or --solver neal (heuristic, any size)"
+        )
+    spins = np.asarray(result.spins, dtype=np.int8)
+    if energy == "dirichlet" or not problem.has_linear:
+        # E(s) = E(−s): choose the sign whose winding number is about 1 inside (MATH.md §1)
+        spins, sign_info = outward_spins(instance, patches, spins)
+        global_sign = "winding number"
+    else:
+        sign_info = {}
+        global_sign = "energy (visibility field)"
+    flipped = face_flips(patches, spins)
+    lap("sign")
+    info = {
+        "n_patches": patches.n_patches, "energy": float(problem.energy(spins)),
+        "proven_optimal": bool(result.proven_optimal), "status": result.status, "solver": solver,
+        "global_sign": global_sign, "stage_times": stages, **sign_info,
+    }
+    return flipped, info
+
+
+class DirichletOrienter(Orienter):
+    """The paper's method: minimize the Dirichlet energy sᵀQs with a QUBO solver, then choose the
+    global sign by the winding number.
+
+    Parameters
+    ----------
+    solver : str
+        A registered QUBO solver (``qubo-bench solvers`` lists them).
+    eps : float, optional
+        Softening length relative to the bounding-box diagonal (the assembly default if None).
+    method : {"boundary", "quadrature"}
+        Assembly method.
+    time_limit : float, optional
+        Solver time limit in seconds.
+    """
+
+    name = "dirichlet"
+    energy = "dirichlet"
+
+    def __init__(self, solver: str = "exhaustive", eps: float | None = None, method: str = "boundary",
+                 time_limit: float | None = None):
+        self.solver = solver
+        self.eps = eps
+        self.method = method
+        self.time_limit = time_limit
+
+    def _energy_params(self) -> dict:
+        return {}
+
+    def _orient(self, instance, seed):
+        return orient_by_energy(
+            instance, energy=self.energy, solver=self.solver, eps=self.eps, method=self.method,
+            time_limit=self.time_limit, seed=seed, **self._energy_params(),
+        )
+
+
+class SignAwareOrienter(DirichletOrienter):
+    """The sign-aware energy sᵀQs + hᵀs with the visibility field h of :mod:`qubo_bench.sign_aware`.
+
+    Parameters
+    ----------
+    solver, eps, method, time_limit
+        As for :class:`DirichletOrienter`.
+    lam : float
+        λ, the weight of a patch's visibility vote relative to its coupling mass (default 1).
+    rays_per_patch : int
+        Rays per patch for the votes.
+    """
+
+    name = "dirichlet+rays"
+    energy = "dirichlet+rays"
+
+    def __init__(self, solver: str = "exhaustive", eps: float | None = None, method: str = "boundary",
+                 time_limit: float | None = None, lam: float = DEFAULT_LAMBDA, rays_per_patch: int = 64):
+        super().__init__(solver=solver, eps=eps, method=method, time_limit=time_limit)
+        self.lam = float(lam)
+        self.rays_per_patch = int(rays_per_patch)
+
+    def _energy_params(self) -> dict:
+        return {"lam": self.lam, "rays_per_patch": self.rays_per_patch}

@@ -1,0 +1,130 @@
+"""``qubo-bench orient``: round trips, outward sign, restored truth, and one-line errors."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from qubo_bench.cli import main
+from qubo_bench.geometry_io import load_geometry
+from qubo_bench.instance import Instance, save_instance
+from qubo_bench.orienters.base import face_flips_between
+
+CUBE_VERTICES = np.array(
+    [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float
+) * [1.0, 2.0, 0.5] + 0.125
+CUBE_QUADS = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]  # outward
+
+
+def write_text_mesh(path, vertices, polygons):
+    """An OBJ, OFF or PLY (ascii) file, by suffix."""
+    suffix = path.suffix.lower()
+    vertices = np.asarray(vertices, dtype=float).tolist()
+    if suffix == ".obj":
+        text = "".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in vertices)
+        text += "".join("f " + " ".join(str(i + 1) for i in p) + "\n" for p in polygons)
+    elif suffix == ".off":
+        text = f"OFF\n{len(vertices)} {len(polygons)} 0\n" + "".join(f"{x!r} {y!r} {z!r}\n" for x, y, z in vertices)
+        text += "".join(f"{len(p)} " + " ".join(map(str, p)) + "\n" for p in polygons)
+    else:
+        text = (f"ply\nformat ascii 1.0\nelement vertex {len(vertices)}\nproperty double x\nproperty double y\n"
+                f"property double z\nelement face {len(polygons)}\nproperty list uchar int vertex_indices\nend_header\n")
+        text += "".join(f"{x!r} {y!r} {z!r}\n" for x, y, z in vertices)
+        text += "".join(f"{len(p)} " + " ".join(map(str, p)) + "\n" for p in polygons)
+    path.write_text(text)
+
+
+def scrambled_cube_polygons():
+    """The quad cube with two quads reversed: the truth is CUBE_QUADS."""
+    polygons = [list(q) for q in CUBE_QUADS]
+    polygons[2] = polygons[2][::-1]
+    polygons[5] = polygons[5][::-1]
+    return polygons
+
+
+def orient(tmp_path, source, out_name, *extra):
+    out = tmp_path / out_name
+    assert main(["orient", str(source), "-o", str(out), "--quiet", *extra]) == 0
+    return out
+
+
+@pytest.mark.parametrize("suffix", [".obj", ".off", ".ply"])
+@pytest.mark.parametrize("how", [["--baseline", "trimesh"], ["--energy", "dirichlet"]])
+def test_polygon_round_trip_keeps_polygons_vertices_and_fixes_faces(tmp_path, suffix, how):
+    source = tmp_path / f"cube{suffix}"
+    write_text_mesh(source, CUBE_VERTICES, scrambled_cube_polygons())
+    out = orient(tmp_path, source, f"out{suffix}", *how)
+    given, written = load_geometry(source), load_geometry(out)
+    np.testing.assert_array_equal(written.vertices, given.vertices)  # exactly, in order
+    assert written.n_faces == given.n_faces
+    np.testing.assert_array_equal(written.face_source, given.face_source)  # the same 6 quads
+    truth = load_geometry(_truth_file(tmp_path, suffix))
+    assert not face_flips_between(truth.faces, written.faces).any()
+
+
+def _truth_file(tmp_path, suffix):
+    path = tmp_path / f"truth{suffix}"
+    write_text_mesh(path, CUBE_VERTICES, CUBE_QUADS)
+    return path
+
+
+def test_stl_round_trip(tmp_path):
+    box = trimesh.creation.box(extents=[1.0, 2.0, 3.0])
+    faces = box.faces.copy()
+    faces[[1, 4, 7]] = faces[[1, 4, 7], ::-1]
+    source = tmp_path / "box.stl"
+    trimesh.Trimesh(box.vertices, faces, process=False).export(source)
+    out = orient(tmp_path, source, "out.stl")
+    given, written = load_geometry(source), load_geometry(out)
+    assert written.n_faces == given.n_faces
+    np.testing.assert_array_equal(written.vertices, given.vertices)
+    volume = trimesh.Trimesh(written.vertices, written.faces).volume  # outward: positive volume
+    assert volume == pytest.approx(6.0)
+
+
+def test_global_sign_is_outward(tmp_path):
+    sphere = trimesh.creation.icosphere(2)
+    source = tmp_path / "inside_out.npz"
+    save_instance(Instance(sphere.vertices, sphere.faces[:, ::-1]), source)
+    out = orient(tmp_path, source, "out.obj", "--energy", "dirichlet")
+    written = load_geometry(out)
+    assert trimesh.Trimesh(written.vertices, written.faces, process=False).volume > 0
+
+
+def test_summary_reports_patches_flips_energy_and_stages(tmp_path, capsys):
+    source = tmp_path / "cube.obj"
+    write_text_mesh(source, CUBE_VERTICES, scrambled_cube_polygons())
+    assert main(["orient", str(source), "-o", str(tmp_path / "o.obj")]) == 0
+    text = capsys.readouterr().out
+    for word in ("patches:", "faces flipped:", "energy:", "proven optimal", "assemble", "solve", "write"):
+        assert word in text
+
+
+def one_error_line(capsys, argv):
+    code = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0
+    assert len(err) == 1 and err[0].startswith("qubo-bench: error:")
+    return err[0]
+
+
+def test_bad_inputs_give_one_error_line(tmp_path, capsys):
+    out = str(tmp_path / "out.obj")
+    text = tmp_path / "notes.txt"
+    text.write_text("not a mesh\n")
+    assert "unknown format" in one_error_line(capsys, ["orient", str(text), "-o", out])
+    garbage = tmp_path / "garbage.ply"
+    garbage.write_bytes(b"\x00\x01binary junk" * 10)
+    one_error_line(capsys, ["orient", str(garbage), "-o", out])
+    empty = tmp_path / "empty.obj"
+    empty.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    assert "empty" in one_error_line(capsys, ["orient", str(empty), "-o", out])
+    assert "no such file" in one_error_line(capsys, ["orient", str(tmp_path / "missing.obj"), "-o", out])
+
+
+def test_too_many_patches_suggests_another_solver(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    triangles = rng.random((45, 3, 3))  # a soup: one patch per triangle
+    source = tmp_path / "soup.npz"
+    save_instance(Instance(triangles.reshape(-1, 3), np.arange(135).reshape(45, 3)), source)
+    line = one_error_line(capsys, ["orient", str(source), "-o", str(tmp_path / "o.obj"), "--solver", "exhaustive"])
+    assert "45 patches" in line and "--solver" in line

@@ -1,0 +1,42 @@
+"""Real meshes shipped by optional packages (pyvista, pymeshlab, compas): skipped where absent."""
+
+import numpy as np
+import pytest
+
+from qubo_bench.errors import InputError
+from qubo_bench.orienters import ORIENTERS, get_orienter
+from qubo_bench.orienters.base import face_flips_between
+from qubo_bench.patches import extract_patches
+from qubo_bench.real_meshes import REAL_MESHES, available_real_meshes, load_real_mesh, real_mesh_path
+from qubo_bench.scoring import accuracy_up_to_flip, face_measures
+
+SMALL = [name for name in available_real_meshes() if name.startswith(("compas/", "pyvista/"))]
+
+
+def test_unknown_real_mesh_is_an_input_error():
+    with pytest.raises(InputError, match="unknown real mesh"):
+        real_mesh_path("nowhere/nothing")
+
+
+@pytest.mark.skipif(not SMALL, reason="none of pyvista, compas is installed")
+@pytest.mark.parametrize("name", SMALL)
+def test_catalogued_closedness(name):
+    patches = extract_patches(load_real_mesh(name))
+    closed = patches.n_boundary_edges == 0 and patches.n_nonmanifold_edges == 0
+    assert closed == REAL_MESHES[name].closed
+
+
+@pytest.mark.skipif("compas/faces_reversed" not in available_real_meshes(), reason="compas is not installed")
+@pytest.mark.parametrize("name", ["trimesh", "igl", "rays"])
+def test_baselines_undo_compas_reversed_faces(name):
+    ok, reason = ORIENTERS[name].available()
+    if not ok:
+        pytest.skip(reason)
+    reference = load_real_mesh("compas/faces")
+    reversed_ = load_real_mesh("compas/faces_reversed")
+    truth = face_flips_between(reference.faces, reversed_.faces)  # the faces compas reversed
+    assert truth.any()
+    result = get_orienter(name).orient(reversed_, seed=0)
+    weights = face_measures(reversed_.vertices, reversed_.faces)
+    # an open sheet has no inside: score up to the global sign
+    assert accuracy_up_to_flip(result.flipped, truth, weights) == 1.0
