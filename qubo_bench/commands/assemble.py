@@ -1,0 +1,63 @@
+"""``qubo-bench assemble``: turn a mesh or an instance into its energy file (Q, Λ, patches)."""
+
+from __future__ import annotations
+
+import sys
+
+from qubo_bench.errors import InputError
+
+NAME = "assemble"
+HELP = "assemble the Dirichlet energy E(s) = sᵀQs of a mesh, polyline file or instance"
+
+FORMATS = ("npz", "bqm", "orlib", "mqlib")
+
+
+def add_arguments(parser) -> None:
+    import assembly
+
+    parser.add_argument("input", metavar="INPUT", help="instance .npz, mesh (OBJ, OFF, PLY, STL, ...) or SVG polylines")
+    parser.add_argument("-o", "--output", required=True, metavar="OUT", help="output file")
+    parser.add_argument("--method", default="boundary", metavar="METHOD",
+                        help="boundary (default; with ε) or quadrature (the paper's facet pairs, no ε)")
+    parser.add_argument("--eps", type=float, default=assembly.DEFAULT_EPS_REL,
+                        help=f"softening length ε relative to the bounding-box diagonal (default {assembly.DEFAULT_EPS_REL:g})")
+    parser.add_argument("--order", type=int, default=None,
+                        help=f"boundary: Gauss points per sub-interval, {assembly.BOUNDARY_ORDER_RANGE[0]}-"
+                        f"{assembly.BOUNDARY_ORDER_RANGE[1]} (default {assembly.DEFAULT_BOUNDARY_ORDER}); quadrature: rule "
+                        f"degree, {assembly.QUADRATURE_ORDER_RANGE[0]}-{assembly.QUADRATURE_ORDER_RANGE[1]} "
+                        f"(default {assembly.DEFAULT_QUADRATURE_ORDER})")
+    parser.add_argument("--format", default="npz", metavar="FORMAT",
+                        help="npz (energy file, default), bqm (dimod, spin), orlib or mqlib (QUBO text)")
+    parser.add_argument("--weld", type=float, default=None,
+                        help="merge vertices closer than this times the bounding-box diagonal before assembling")
+    parser.add_argument("--strict", action="store_true",
+                        help="never reverse faces to build patches (only already-consistent neighbours join)")
+    parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def run(args) -> int:
+    from qubo_bench.energy import assemble_instance, energy_file_arrays
+    from qubo_bench.geometry_io import load_geometry
+    from solvers import formats
+
+    if args.format not in FORMATS:
+        raise InputError(f"unknown --format {args.format!r}; choose one of {', '.join(FORMATS)}")
+    instance = load_geometry(args.input, weld=args.weld)
+    model = assemble_instance(instance, method=args.method, eps=args.eps, order=args.order, strict=args.strict)
+    problem = model.problem
+    if args.format == "npz":
+        formats.write_energy_npz(args.output, problem, **energy_file_arrays(model))
+    elif args.format == "bqm":
+        formats.write_bqm(args.output, problem)
+    elif args.format == "orlib":
+        formats.write_orlib(args.output, [problem])
+    else:
+        formats.write_mqlib(args.output, problem, comment=f"qubo-bench assemble {args.input} --method {model.method}")
+    if not args.quiet:
+        eps = f"eps={model.eps_rel:g} (abs {model.eps_abs:.3g})" if model.method == "boundary" else "no eps"
+        print(
+            f"{args.output}: n={problem.n} patches from {instance.n_faces} faces, method={model.method}, {eps}, "
+            f"{model.info['n_pairs']} pairs in {model.timings['assembly']:.3f} s",
+            file=sys.stdout,
+        )
+    return 0
