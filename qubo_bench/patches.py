@@ -19,7 +19,7 @@ from scipy.sparse.csgraph import connected_components
 
 from qubo_bench.instance import Instance
 
-__all__ = ["Patches", "extract_patches"]
+__all__ = ["Patches", "extract_patches", "manifold_adjacency"]
 
 
 @dataclass
@@ -127,18 +127,37 @@ def _undirected_edge_ids(half_edges: np.ndarray, n_vertices: int):
     return edge_id.ravel(), counts
 
 
-def _patches_3d(faces: np.ndarray, n_vertices: int, strict: bool) -> Patches:
-    n_faces = len(faces)
+def manifold_adjacency(faces: np.ndarray, n_vertices: int):
+    """Pairs of triangles that share an edge used by exactly two faces.
+
+    Parameters
+    ----------
+    faces : (F, 3) int64
+    n_vertices : int
+
+    Returns
+    -------
+    f1, f2 : (A,) int64
+        The two faces of each such edge (f1 != f2).
+    needs_flip : (A,) bool
+        True where the edge runs the same way in both faces, so they are inconsistent.
+    edge_count : (E,) int64
+        Number of faces on each undirected edge.
+    """
     half_edges = _half_edges(faces)  # (3F, 2)
     edge_id, edge_count = _undirected_edge_ids(half_edges, n_vertices)
-    # Pair the two half-edges of every edge with exactly two faces.
     order = np.argsort(edge_id, kind="stable")
     starts = np.searchsorted(edge_id[order], np.nonzero(edge_count == 2)[0])
     h1, h2 = order[starts], order[starts + 1]
     f1, f2 = h1 // 3, h2 // 3
     same_direction = half_edges[h1, 0] == half_edges[h2, 0]  # consistent faces run opposite
     keep = f1 != f2
-    f1, f2, needs_flip = f1[keep], f2[keep], same_direction[keep]
+    return f1[keep], f2[keep], same_direction[keep], edge_count
+
+
+def _patches_3d(faces: np.ndarray, n_vertices: int, strict: bool) -> Patches:
+    n_faces = len(faces)
+    f1, f2, needs_flip, edge_count = manifold_adjacency(faces, n_vertices)
     if strict:
         f1, f2, needs_flip = f1[~needs_flip], f2[~needs_flip], needs_flip[~needs_flip]
     face_patch, patch_flip, n_cuts = _orient(n_faces, f1, f2, needs_flip)

@@ -1,0 +1,86 @@
+"""3D families built from one closed outward shape: gaps3d, cracks3d and soup3d."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from qubo_bench.generators.common import (
+    Part,
+    check_positive,
+    check_probability,
+    compact,
+    cut_into_regions,
+    finish,
+    open_gaps,
+    split_vertices_by_region,
+)
+from qubo_bench.generators.shapes3d import base_shape
+
+__all__ = ["gaps3d", "cracks3d", "soup3d"]
+
+
+def gaps3d(
+    rng: np.random.Generator,
+    *,
+    shape: str = "sphere",
+    faces: int = 1280,
+    patches: int = 8,
+    gap: int = 1,
+    flip_prob: float = 0.5,
+    mesh: str | None = None,
+):
+    """A closed shape cut into ``patches`` regions, with ``gap`` rings of faces deleted along
+    every region border so that the patch boundaries lie apart; random patches flipped.
+
+    Size knobs: ``faces`` (resolution of the shape), ``patches``. Difficulty: ``gap``, ``flip_prob``.
+    """
+    check_positive("patches", patches)
+    check_positive("gap", gap)
+    check_probability("flip_prob", flip_prob)
+    vertices, triangles = base_shape(shape, check_positive("faces", faces), mesh)
+    region = cut_into_regions(vertices, triangles, patches, rng)
+    keep = open_gaps(triangles, region, gap)
+    vertices, triangles = compact(vertices, triangles[keep])
+    return finish([Part("body", vertices, triangles, closed=False)], rng, flip_prob)
+
+
+def cracks3d(
+    rng: np.random.Generator,
+    *,
+    shape: str = "sphere",
+    faces: int = 1280,
+    patches: int = 8,
+    flip_prob: float = 0.5,
+    mesh: str | None = None,
+):
+    """A closed shape cut into ``patches`` regions that share no vertex index: their boundaries
+    coincide geometrically (cracks), and random patches are flipped.
+
+    Size knobs: ``faces``, ``patches``. Difficulty: ``flip_prob`` (cracks are the easy case for
+    the energy: coincident boundaries must cancel).
+    """
+    check_positive("patches", patches)
+    check_probability("flip_prob", flip_prob)
+    vertices, triangles = base_shape(shape, check_positive("faces", faces), mesh)
+    region = cut_into_regions(vertices, triangles, patches, rng)
+    triangles, original = split_vertices_by_region(triangles, region)
+    return finish([Part("body", vertices[original], triangles, closed=False)], rng, flip_prob)
+
+
+def soup3d(
+    rng: np.random.Generator,
+    *,
+    shape: str = "sphere",
+    faces: int = 80,
+    flip_prob: float = 0.5,
+    mesh: str | None = None,
+):
+    """Every face of a closed shape is its own patch (vertices unshared), each flipped with
+    probability ``flip_prob``.
+
+    Size knob: ``faces`` (= number of patches). Difficulty: ``flip_prob``.
+    """
+    check_probability("flip_prob", flip_prob)
+    vertices, triangles = base_shape(shape, check_positive("faces", faces), mesh)
+    soup = np.arange(3 * len(triangles), dtype=np.int64).reshape(-1, 3)
+    return finish([Part("body", vertices[triangles.ravel()], soup, closed=False)], rng, flip_prob)
