@@ -44,6 +44,7 @@ __all__ = [
     "orientation_accuracy",
     "accuracy_up_to_flip",
     "differs_beyond_global_flip",
+    "ground_truth_scores",
     "reference_optima",
     "score_runs",
     "instance_table",
@@ -536,3 +537,21 @@ def format_table(rows, columns=None) -> str:
     out = [line(columns), line(["-" * w for w in widths])]
     out.extend(line(values) for values in cells)
     return "\n".join(out)
+
+
+def ground_truth_scores(flipped, truth_flipped, weights) -> dict:
+    """Per-run scores against the truth: ``accuracy``, ``accuracy_up_to_flip``, ``truth_mismatch``.
+
+    Parameters
+    ----------
+    flipped : (F,) bool
+        The output's flips relative to the input faces (global sign already chosen).
+    truth_flipped : (F,) bool
+    weights : (F,) float
+        Face areas, or segment lengths in 2D (:func:`face_measures`).
+    """
+    return {
+        "accuracy": orientation_accuracy(flipped, truth_flipped, weights),
+        "accuracy_up_to_flip": accuracy_up_to_flip(flipped, truth_flipped, weights),
+        "truth_mismatch": differs_beyond_global_flip(flipped, truth_flipped),
+    }

@@ -1,0 +1,473 @@
+"""Campaign definitions: a TOML file naming instances, assembly options, solvers and repetitions.
+
+The format is documented, with a commented example, in docs/campaigns.md; the default campaign
+is ``qubo_bench/campaign/default.toml``. :func:`load_campaign` parses and validates a file and
+every mistake raises :class:`~qubo_bench.errors.InputError` naming the file, the line (where it
+can be found) and the key.
+"""
+
+from __future__ import annotations
+
+import glob
+import itertools
+import json
+import math
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from importlib import resources
+
+from qubo_bench.errors import InputError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "Campaign",
+    "InstanceSpec",
+    "SolverSpec",
+    "load_campaign",
+    "parse_campaign",
+    "default_campaign_path",
+    "format_label",
+    "canonical_json",
+]
+
+#: Built-in synthetic family: random dense Ising problems without geometry (for solver tests).
+RANDOM_ISING = "random_ising"
+
+_CAMPAIGN_KEYS = {
+    "name": str, "time_limit": float, "hard_limit": float, "repetitions": int, "seeds": list,
+    "references": list, "warmup": bool, "description": str,
+}
+_ASSEMBLY_KEYS = {"method": str, "eps": float, "order": int}
+_INSTANCE_SOURCES = ("family", "meshes", "problems")
+_INSTANCE_KEYS = {
+    "family": str, "meshes": list, "problems": list, "seeds": list, "params": dict, "grid": dict,
+    "index": list, "weld": float, "label": str,
+}
+_SOLVER_KEYS = {
+    "name": str, "params": dict, "grid": dict, "repetitions": int, "seeds": list, "time_limit": float,
+    "hard_limit": float, "max_n": int, "min_n": int, "families": list, "dims": list, "label": str,
+}
+_TOP_KEYS = {"campaign": dict, "assembly": dict, "instances": list, "solvers": list, "orienters": list}
+_RANDOM_ISING_PARAMS = {"n", "density", "field"}
+
+
+def canonical_json(value) -> str:
+    """JSON with sorted keys and no spaces: the canonical text hashed into keys."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+
+
+def format_label(name: str, params: dict) -> str:
+    """BenchOpt-style label ``name[k=v,...]`` (keys sorted), or ``name`` without parameters."""
+    if not params:
+        return name
+    parts = []
+    for key in sorted(params):
+        value = params[key]
+        text = canonical_json(value) if isinstance(value, (list, dict)) else str(value)
+        parts.append(f"{key}={text}")
+    return f"{name}[{','.join(parts)}]"
+
+
+@dataclass(frozen=True)
+class InstanceSpec:
+    """How to build one instance.
+
+    Attributes
+    ----------
+    source : {"family", "mesh", "problem"}
+        A generator family (``random_ising`` included), a geometry file, or a QUBO/Ising file.
+    family : str
+        The family shown in tables (the generator family, or ``file`` / ``qubo`` for files).
+    label : str
+        A readable name, e.g. ``gaps3d[n_patches=16,seed=0]``; not part of any key.
+    options : dict
+        ``family``: {family, seed, params}; ``mesh``: {path, weld}; ``problem``: {path, index}.
+    """
+
+    source: str
+    family: str
+    label: str
+    options: dict
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """One solver (or orienter) with fixed parameters, and how to run it.
+
+    Attributes
+    ----------
+    kind : {"solver", "orienter"}
+    name : str
+        Registry name, or a plugin import path ``module:Class``.
+    params : dict
+        Keyword parameters (fixed ``params`` merged with one point of the ``grid``).
+    label : str
+        The solver's own label (``neal[num_reads=200]``: parameters that differ from its
+        defaults), else ``name[k=v,...]``, unless given.
+    key_params : dict
+        Every parameter with its value, defaults included when the solver reports them
+        (``get_params``): what goes into run keys, so that spelling out a default changes nothing.
+    seeds : tuple of int
+        One run per seed.
+    time_limit : float
+        Seconds given to the solver (it should stop by itself).
+    hard_limit : float
+        Wall-clock seconds after which the run's process is killed (status ``timeout``).
+    max_n, min_n : int or None
+        Skip rules on the number of variables.
+    families, dims : tuple or None
+        Skip rules: run only on these families / dimensions.
+    """
+
+    kind: str
+    name: str
+    params: dict
+    label: str
+    key_params: dict
+    seeds: tuple
+    time_limit: float
+    hard_limit: float
+    max_n: int | None = None
+    min_n: int | None = None
+    families: tuple | None = None
+    dims: tuple | None = None
+
+    def skip_reason(self, *, n: int, family: str, dim: int | None) -> str | None:
+        """Why this solver does not run on an instance, or None when it does."""
+        if self.max_n is not None and n > self.max_n:
+            return f"n = {n} > max_n = {self.max_n}"
+        if self.min_n is not None and n < self.min_n:
+            return f"n = {n} < min_n = {self.min_n}"
+        if self.families is not None and family not in self.families:
+            return f"family {family} not in {list(self.families)}"
+        if self.dims is not None and dim not in self.dims:
+            return f"dimension {dim} not in {list(self.dims)}"
+        return None
+
+
+@dataclass
+class Campaign:
+    """A parsed, validated campaign.
+
+    Attributes
+    ----------
+    name : str
+    instances : list of InstanceSpec
+    solvers : list of SolverSpec
+        Solvers and orienters, grids expanded.
+    assembly : dict
+        Keyword options of ``assemble_instance`` (method, eps, order), as given.
+    references : tuple of str or None
+        Solver names or labels whose runs define the best-found optimum (None: all).
+    warmup : bool
+        Warm every solver up (JIT compilation) before it is timed.
+    path : str
+        The file it came from (``<default>`` for the embedded one).
+    """
+
+    name: str
+    instances: list
+    solvers: list
+    assembly: dict = field(default_factory=dict)
+    references: tuple | None = None
+    warmup: bool = True
+    path: str = ""
+
+
+class _Locator:
+    """Finds the line of a key in the TOML text, for error messages (best effort)."""
+
+    def __init__(self, text: str):
+        self.lines = text.splitlines()
+
+    def _section_start(self, table: str, index: int | None) -> int:
+        header = re.compile(r"^\s*\[\[\s*" + re.escape(table) + r"\s*\]\]" if index is not None
+                            else r"^\s*\[\s*" + re.escape(table) + r"\s*\]")
+        seen = -1
+        for number, line in enumerate(self.lines):
+            if header.match(line):
+                seen += 1
+                if index is None or seen == index:
+                    return number
+        return -1
+
+    def line_of(self, table: str | None, index: int | None, key: str | None) -> int | None:
+        """1-based line of ``key`` inside ``[table]`` / the ``index``-th ``[[table]]``."""
+        start = 0 if table is None else self._section_start(table, index)
+        if start < 0:
+            return None
+        if key is None:
+            return start + 1
+        pattern = re.compile(r"(^|[\s{,])" + re.escape(key) + r"\s*=")
+        for number in range(start + (0 if table is None else 1), len(self.lines)):
+            line = self.lines[number]
+            if number > start and table is not None and re.match(r"^\s*\[", line):
+                break
+            if pattern.search(line.split("#", 1)[0]):
+                return number + 1
+        return start + 1 if table is not None else None
+
+
+class _Context:
+    """Error reporting for one file: ``file: line N: where: message``."""
+
+    def __init__(self, path: str, text: str):
+        self.path = path
+        self.locator = _Locator(text)
+
+    def error(self, message: str, table=None, index=None, key=None) -> InputError:
+        line = self.locator.line_of(table, index, key.split(".")[0] if key else None)
+        where = ""
+        if table is not None:
+            where = f"[[{table}]] #{index + 1}" if index is not None else f"[{table}]"
+            if key:
+                where += f" {key}"
+        elif key:
+            where = key
+        prefix = f"{self.path}: " + (f"line {line}: " if line else "")
+        return InputError(prefix + (f"{where}: " if where else "") + message)
+
+
+def _type_name(value) -> str:
+    return {str: "a string", int: "an integer", float: "a number", bool: "true or false",
+            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _check_table(ctx: _Context, data: dict, allowed: dict, table, index) -> None:
+    for key, value in data.items():
+        if key not in allowed:
+            raise ctx.error(f"unknown key {key!r} (allowed: {', '.join(sorted(allowed))})", table, index, key)
+        expected = allowed[key]
+        ok = isinstance(value, expected) and not (expected in (int, float) and isinstance(value, bool))
+        if expected is float and isinstance(value, int) and not isinstance(value, bool):
+            ok = True
+        if not ok:
+            raise ctx.error(f"must be {_type_name(expected())}, got {_type_name(value)} {value!r}", table, index, key)
+        if expected is float and not (math.isfinite(value) and value > 0):
+            raise ctx.error(f"must be a positive number, got {value!r}", table, index, key)
+        if expected is int and key in ("repetitions",) and value < 1:
+            raise ctx.error(f"must be at least 1, got {value!r}", table, index, key)
+
+
+def _int_list(ctx, values, table, index, key) -> tuple:
+    if not values or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in values):
+        raise ctx.error(f"must be a non-empty array of non-negative integers, got {values!r}", table, index, key)
+    return tuple(values)
+
+
+def _expand_grid(ctx, fixed: dict, grid: dict, table, index) -> list:
+    """Every point of ``grid`` (lists of values) merged over the ``fixed`` parameters."""
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise ctx.error(f"grid values must be non-empty arrays, got {values!r}", table, index, f"grid.{key}")
+        if key in fixed:
+            raise ctx.error(f"{key!r} is in both params and grid", table, index, f"grid.{key}")
+    keys = sorted(grid)
+    points = []
+    for combination in itertools.product(*(grid[k] for k in keys)):
+        point = dict(fixed)
+        point.update(zip(keys, combination))
+        points.append(point)
+    return points
+
+
+def _seeds(ctx, entry: dict, defaults: tuple, table, index) -> tuple:
+    if "seeds" in entry and "repetitions" in entry:
+        raise ctx.error("give either seeds or repetitions, not both", table, index, "seeds")
+    if "seeds" in entry:
+        return _int_list(ctx, entry["seeds"], table, index, "seeds")
+    if "repetitions" in entry:
+        return tuple(range(entry["repetitions"]))
+    return defaults
+
+
+def _resolve_paths(ctx, patterns, base_dir, table, index, key) -> list:
+    paths = []
+    for pattern in patterns:
+        if not isinstance(pattern, str):
+            raise ctx.error(f"must be an array of paths or globs, got {pattern!r}", table, index, key)
+        full = pattern if os.path.isabs(pattern) else os.path.join(base_dir, pattern)
+        matches = sorted(glob.glob(full, recursive=True))
+        if not matches:
+            raise ctx.error(f"no file matches {pattern!r}", table, index, key)
+        paths.extend(matches)
+    return paths
+
+
+def _parse_instances(ctx, entries, base_dir) -> list:
+    try:
+        from qubo_bench.generators import FAMILIES
+    except ImportError:  # the generators package is optional for QUBO-only campaigns
+        FAMILIES = {}
+    specs = []
+    for index, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise ctx.error("each [[instances]] entry must be a table", "instances", index)
+        _check_table(ctx, entry, _INSTANCE_KEYS, "instances", index)
+        sources = [k for k in _INSTANCE_SOURCES if k in entry]
+        if len(sources) != 1:
+            raise ctx.error(f"needs exactly one of {', '.join(_INSTANCE_SOURCES)} (found {sources or 'none'})",
+                            "instances", index)
+        source = sources[0]
+        seeds = _seeds(ctx, entry, (0,), "instances", index)
+        if source == "family":
+            family = entry["family"]
+            if family != RANDOM_ISING and family not in FAMILIES:
+                known = sorted(FAMILIES) + [RANDOM_ISING]
+                raise ctx.error(f"unknown family {family!r} (known: {', '.join(known)})", "instances", index, "family")
+            for params in _expand_grid(ctx, entry.get("params", {}), entry.get("grid", {}), "instances", index):
+                if family == RANDOM_ISING:
+                    unknown = set(params) - _RANDOM_ISING_PARAMS
+                    if unknown or "n" not in params:
+                        raise ctx.error(f"random_ising takes n (required), density and field; got {sorted(params)}",
+                                        "instances", index, "params")
+                for seed in seeds:
+                    label = format_label(family, {**params, "seed": seed})
+                    specs.append(InstanceSpec("family", family, entry.get("label", label),
+                                              {"family": family, "seed": seed, "params": params}))
+        elif source == "meshes":
+            for path in _resolve_paths(ctx, entry["meshes"], base_dir, "instances", index, "meshes"):
+                label = os.path.basename(path)
+                specs.append(InstanceSpec("mesh", entry.get("label", "file"), label,
+                                          {"path": os.path.abspath(path), "weld": entry.get("weld")}))
+        else:
+            indices = entry.get("index", [None])
+            for path in _resolve_paths(ctx, entry["problems"], base_dir, "instances", index, "problems"):
+                for problem_index in indices:
+                    label = os.path.basename(path) + (f"#{problem_index}" if problem_index is not None else "")
+                    specs.append(InstanceSpec("problem", entry.get("label", "qubo"), label,
+                                              {"path": os.path.abspath(path), "index": problem_index}))
+        for key in ("index", "weld"):
+            if key in entry and source != {"index": "problems", "weld": "meshes"}[key]:
+                raise ctx.error(f"only applies to {'problems' if key == 'index' else 'meshes'} entries",
+                                "instances", index, key)
+    return specs
+
+
+def _parse_solvers(ctx, entries, table, defaults) -> list:
+    from qubo_bench.campaign.runner import check_solver
+
+    kind = "solver" if table == "solvers" else "orienter"
+    specs = []
+    for index, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise ctx.error(f"each [[{table}]] entry must be a table", table, index)
+        _check_table(ctx, entry, _SOLVER_KEYS, table, index)
+        if "name" not in entry:
+            raise ctx.error("missing required key 'name'", table, index)
+        seeds = _seeds(ctx, entry, defaults["seeds"], table, index)
+        time_limit = float(entry.get("time_limit", defaults["time_limit"]))
+        hard_limit = float(entry.get("hard_limit", defaults["hard_limit"] or 2.0 * time_limit + 10.0))
+        if hard_limit < time_limit:
+            raise ctx.error(f"hard_limit {hard_limit} is below time_limit {time_limit}", table, index, "hard_limit")
+        families = tuple(entry["families"]) if "families" in entry else None
+        dims = tuple(entry["dims"]) if "dims" in entry else None
+        if dims is not None and not set(dims) <= {2, 3}:
+            raise ctx.error(f"dims must list 2 and/or 3, got {list(dims)}", table, index, "dims")
+        for key in ("max_n", "min_n"):
+            if key in entry and entry[key] < 0:
+                raise ctx.error(f"must be non-negative, got {entry[key]}", table, index, key)
+        points = _expand_grid(ctx, entry.get("params", {}), entry.get("grid", {}), table, index)
+        for params in points:
+            try:
+                solver = check_solver(kind, entry["name"], params)
+            except (InputError, ValueError, TypeError) as exc:
+                key = "params" if ("parameter" in str(exc) and params) else "name"
+                raise ctx.error(str(exc), table, index, key) from None
+            get_params = getattr(solver, "get_params", None)
+            key_params = json.loads(canonical_json(get_params() if callable(get_params) else params))
+            if len(points) == 1 and "label" in entry:
+                label = entry["label"]
+            elif isinstance(getattr(solver, "label", None), str) and solver.label:
+                label = solver.label
+            else:
+                label = format_label(entry["name"], params)
+            specs.append(SolverSpec(kind, entry["name"], params, label, key_params, seeds, time_limit, hard_limit,
+                                    entry.get("max_n"), entry.get("min_n"), families, dims))
+    return specs
+
+
+def parse_campaign(text: str, *, path: str = "<campaign>", base_dir: str | None = None) -> Campaign:
+    """Parse and validate campaign TOML ``text``.
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    path : str
+        Shown in error messages.
+    base_dir : str, optional
+        Directory that relative file paths and globs are resolved against (default: cwd).
+
+    Raises
+    ------
+    InputError
+        Syntax errors, unknown keys, wrong types, unknown solvers, families or parameters.
+    """
+    ctx = _Context(path, text)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: invalid TOML: {exc}") from None
+    base_dir = base_dir or os.getcwd()
+    for key, value in data.items():
+        if key not in _TOP_KEYS:
+            raise ctx.error(f"unknown top-level key {key!r} (allowed: {', '.join(sorted(_TOP_KEYS))})", key=key)
+        if not isinstance(value, _TOP_KEYS[key]):
+            shape = "a table [" + key + "]" if _TOP_KEYS[key] is dict else "an array of tables [[" + key + "]]"
+            raise ctx.error(f"must be {shape}", key=key)
+    settings = data.get("campaign", {})
+    _check_table(ctx, settings, _CAMPAIGN_KEYS, "campaign", None)
+    assembly = data.get("assembly", {})
+    _check_table(ctx, assembly, _ASSEMBLY_KEYS, "assembly", None)
+    defaults = {
+        "seeds": _seeds(ctx, settings, (0,), "campaign", None),
+        "time_limit": float(settings.get("time_limit", 10.0)),
+        "hard_limit": settings.get("hard_limit"),
+    }
+    if not data.get("instances"):
+        raise ctx.error("the campaign lists no [[instances]]")
+    if not data.get("solvers") and not data.get("orienters"):
+        raise ctx.error("the campaign lists no [[solvers]] or [[orienters]]")
+    instances = _parse_instances(ctx, data["instances"], base_dir)
+    solvers = _parse_solvers(ctx, data.get("solvers", []), "solvers", defaults)
+    solvers += _parse_solvers(ctx, data.get("orienters", []), "orienters", defaults)
+    labels = [s.label for s in solvers]
+    duplicates = sorted({label for label in labels if labels.count(label) > 1})
+    if duplicates:
+        raise ctx.error(f"solver labels must be unique; repeated: {', '.join(duplicates)}")
+    references = settings.get("references")
+    if references is not None:
+        names = {s.name for s in solvers} | set(labels)
+        for ref in references:
+            if ref not in names:
+                raise ctx.error(f"reference {ref!r} is not a solver of this campaign", "campaign", None, "references")
+        references = tuple(references)
+    name = settings.get("name") or os.path.splitext(os.path.basename(path))[0]
+    return Campaign(name, instances, solvers, dict(assembly), references, settings.get("warmup", True), path)
+
+
+def default_campaign_path() -> str:
+    """Path of the embedded default campaign."""
+    return str(resources.files("qubo_bench.campaign").joinpath("default.toml"))
+
+
+def load_campaign(path: str | None = None) -> Campaign:
+    """Read and validate the campaign file ``path`` (the embedded default when None)."""
+    if path is None:
+        text = resources.files("qubo_bench.campaign").joinpath("default.toml").read_text(encoding="utf-8")
+        return parse_campaign(text, path="default.toml", base_dir=os.getcwd())
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: no such campaign file")
+    try:
+        with open(path, encoding="utf-8") as handle:
+            text = handle.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: unreadable campaign file ({exc})") from None
+    return parse_campaign(text, path=path, base_dir=os.path.dirname(os.path.abspath(path)))

@@ -1,0 +1,205 @@
+"""Building a campaign's instances: generate or load geometry, assemble the energy, hash content.
+
+An instance's key is a hash of its content (the Ising problem's numbers and, for geometry, the
+vertices, faces and ground truth), never of its name, so renaming a family or moving a file keeps
+the stored runs valid while any change to the numbers gives new runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from qubo_bench.campaign.definition import RANDOM_ISING, InstanceSpec, canonical_json
+from qubo_bench.errors import InputError
+from qubo_bench.scoring import energy_scale
+
+__all__ = ["PreparedInstance", "prepare_instance", "random_ising_problem", "geometry_hash", "run_key"]
+
+_KEY_VERSION = "qubo-bench-instance-v1"
+
+
+@dataclass
+class PreparedInstance:
+    """An instance ready to run: its problem, its geometry (if any) and what scoring needs.
+
+    Attributes
+    ----------
+    key : str
+        Content hash (see module docstring).
+    spec : InstanceSpec
+    n : int
+        Number of variables (patches).
+    dim : int or None
+        2 or 3 for geometry, None for a bare QUBO/Ising problem.
+    problem : solvers.problem.IsingProblem
+    instance : qubo_bench.instance.Instance or None
+    patches : qubo_bench.patches.Patches or None
+        The patches the spins refer to (spins -> face flips, MATH.md §1).
+    energy_scale : float
+        Σ|Q| + Σ|h|, for gaps at E* = 0.
+    meta : dict
+        Provenance stored with the instance: the generator's meta (family, seed, params) and
+        ``assembly`` (method, eps_rel, order, time in seconds).
+    """
+
+    key: str
+    spec: InstanceSpec
+    n: int
+    dim: int | None
+    problem: object
+    instance: object = None
+    patches: object = None
+    energy_scale: float = 1.0
+    meta: dict = None
+
+    @property
+    def has_truth(self) -> bool:
+        return self.instance is not None and self.instance.truth_flipped is not None
+
+    def record(self) -> dict:
+        """The row stored in the ``instances`` table."""
+        return {
+            "instance_key": self.key,
+            "label": self.spec.label,
+            "family": self.spec.family,
+            "dim": self.dim,
+            "n": self.n,
+            "n_faces": None if self.instance is None else self.instance.n_faces,
+            "energy_scale": self.energy_scale,
+            "has_truth": self.has_truth,
+            "source": {"source": self.spec.source, **self.spec.options},
+            "meta": self.meta,
+        }
+
+    def payload(self) -> dict:
+        """What a worker needs to run any solver or orienter on this instance (picklable)."""
+        return {
+            "instance_key": self.key,
+            "problem": self.problem,
+            "instance": self.instance,
+            "patches": self.patches,
+        }
+
+
+def random_ising_problem(n: int, *, seed: int, density: float = 1.0, field: float = 0.0):
+    """A random Ising problem: Gaussian couplings on a random graph of the given density.
+
+    Parameters
+    ----------
+    n : int
+        Number of spins.
+    seed : int
+        Seed of every random choice.
+    density : float
+        Probability that a pair is coupled.
+    field : float
+        Standard deviation of the linear fields (0: none).
+    """
+    from solvers.problem import IsingProblem
+
+    if not isinstance(n, int) or n < 0:
+        raise InputError(f"random_ising: n must be a non-negative integer, got {n!r}")
+    if not 0.0 <= density <= 1.0:
+        raise InputError(f"random_ising: density must lie in [0, 1], got {density!r}")
+    rng = np.random.default_rng(seed)
+    couplings = rng.normal(size=(n, n)) * (rng.random((n, n)) < density)
+    upper = np.triu(couplings, k=1)
+    h = field * rng.normal(size=n) if field else None
+    return IsingProblem(0.5 * (upper + upper.T), h, name=f"random_ising[n={n},seed={seed}]")
+
+
+def geometry_hash(instance) -> str:
+    """SHA-256 of an instance's vertices, faces and ground truth."""
+    digest = hashlib.sha256()
+    for array in (instance.vertices, instance.faces):
+        digest.update(str(array.shape).encode())
+        digest.update(np.ascontiguousarray(array).tobytes())
+    if instance.truth_flipped is not None:
+        digest.update(np.ascontiguousarray(instance.truth_flipped).tobytes())
+    return digest.hexdigest()
+
+
+def _instance_key(problem, instance) -> str:
+    parts = [_KEY_VERSION, problem.content_hash(), geometry_hash(instance) if instance is not None else ""]
+    return hashlib.sha256("|".join(parts).encode()).hexdigest()
+
+
+def run_key(instance_key: str, kind: str, solver_name: str, params: dict, seed: int, time_limit: float) -> str:
+    """Key of one run: a hash of the instance content, the solver, its parameters and the seed."""
+    text = canonical_json({
+        "instance": instance_key, "kind": kind, "solver": solver_name, "params": params,
+        "seed": seed, "time_limit": time_limit,
+    })
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _assemble(instance, assembly: dict):
+    from qubo_bench.energy import assemble_instance
+
+    model = assemble_instance(instance, **assembly)
+    info = {"method": model.method, "eps_rel": model.eps_rel, "order": model.order,
+            "time": float(sum(model.timings.get(k, 0.0) for k in ("patches", "assembly")))}
+    return model.problem, model.patches, info
+
+
+def prepare_instance(spec: InstanceSpec, assembly: dict) -> PreparedInstance:
+    """Build one instance: generate or load it, assemble its energy, and hash its content.
+
+    Parameters
+    ----------
+    spec : InstanceSpec
+    assembly : dict
+        Keyword options of :func:`qubo_bench.energy.assemble_instance` (method, eps, order).
+
+    Raises
+    ------
+    InputError
+        Bad generator parameters, unreadable files, failed assembly; the message names the
+        instance.
+    """
+    try:
+        return _prepare(spec, assembly)
+    except InputError as exc:
+        raise InputError(f"instance {spec.label}: {exc}") from None
+
+
+def _prepare(spec: InstanceSpec, assembly: dict) -> PreparedInstance:
+    options = spec.options
+    instance = patches = None
+    meta = {}
+    if spec.source == "family" and options["family"] == RANDOM_ISING:
+        params = options["params"]
+        meta = {"family": RANDOM_ISING, "seed": options["seed"], "params": params}
+        problem = random_ising_problem(params["n"], seed=options["seed"], density=params.get("density", 1.0),
+                                       field=params.get("field", 0.0))
+    elif spec.source == "problem":
+        from qubo_bench.problems import load_problem
+
+        problem = load_problem(options["path"], index=options["index"])
+        meta = {"source": options["path"], "index": options["index"]}
+    else:
+        if spec.source == "family":
+            from qubo_bench.generators import generate
+
+            instance = generate(options["family"], seed=options["seed"], **options["params"])
+        else:
+            from qubo_bench.geometry_io import load_geometry
+
+            kwargs = {"weld": options["weld"]} if options.get("weld") is not None else {}
+            instance = load_geometry(options["path"], **kwargs)
+        problem, patches, assembly_info = _assemble(instance, assembly)
+        meta = {**instance.meta, "assembly": assembly_info}
+    return PreparedInstance(
+        key=_instance_key(problem, instance),
+        spec=spec,
+        n=problem.n,
+        dim=None if instance is None else instance.dim,
+        problem=problem,
+        instance=instance,
+        patches=patches,
+        energy_scale=energy_scale(problem.Q, problem.h),
+        meta=meta,
+    )

@@ -1,0 +1,262 @@
+"""The worker process: runs benchmark tasks sent by a :class:`~qubo_bench.campaign.runner.Sandbox`.
+
+Started as ``python -m qubo_bench.campaign.worker``. It reads length-prefixed pickled frames on
+stdin and answers on the original stdout (file descriptor 1 is pointed at stderr, so a solver that
+prints cannot corrupt the protocol). For each task it builds (and caches) the solver, warms it up
+once, announces ``started``, runs it, scores the result against the ground truth, and answers
+``done`` with the result row. Whatever a task raises becomes an ``error`` row with its message.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import struct
+import sys
+import time
+import traceback
+from collections import OrderedDict
+
+import numpy as np
+
+__all__ = ["execute_task", "build_solver", "warm_up", "main"]
+
+_HEADER = struct.Struct(">Q")
+#: Instance payloads a worker keeps, most recent first (tasks arrive grouped by instance).
+PAYLOAD_CACHE_SIZE = 4
+
+
+def write_frame(stream, message) -> None:
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    stream.write(_HEADER.pack(len(data)) + data)
+    stream.flush()
+
+
+def read_frame(stream):
+    """One message from a blocking binary stream; None at end of file."""
+    header = stream.read(_HEADER.size)
+    if len(header) < _HEADER.size:
+        return None
+    (length,) = _HEADER.unpack(header)
+    data = stream.read(length)
+    if len(data) < length:
+        return None
+    return pickle.loads(data)
+
+
+def _import_plugin(path: str):
+    import importlib
+
+    from qubo_bench.errors import InputError
+
+    module_name, _, attribute = path.partition(":")
+    if not module_name or not attribute:
+        raise InputError(f"plugin {path!r} must be written module:Class")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise InputError(f"plugin {path!r}: cannot import {module_name} ({exc})") from None
+    try:
+        return getattr(module, attribute)
+    except AttributeError:
+        raise InputError(f"plugin {path!r}: {module_name} has no attribute {attribute}") from None
+
+
+def build_solver(kind: str, name: str, params: dict):
+    """The solver or orienter ``name`` with keyword ``params``.
+
+    ``name`` is a registry name (``solvers.registry`` for solvers, ``qubo_bench.orienters`` for
+    orienters) or an import path ``module:Class`` (the class is called with ``params``).
+
+    Raises
+    ------
+    InputError
+        Unknown name, plugin that cannot be imported, or parameters it does not take.
+    """
+    from qubo_bench.errors import InputError
+
+    if ":" in name:
+        cls = _import_plugin(name)
+        try:
+            return cls(**params)
+        except TypeError as exc:
+            raise InputError(f"plugin {name!r}: bad parameters ({exc})") from None
+    if kind == "orienter":
+        from qubo_bench.orienters import get_orienter
+
+        return get_orienter(name, **params)
+    from solvers.registry import get_solver
+
+    return get_solver(name, **params)
+
+
+def warm_up(kind: str, solver, time_limit: float) -> None:
+    """Run the solver once, untimed, so that JIT compilation never lands in a measurement.
+
+    A solver with a ``warm_up()`` method (BenchOpt style) is trusted to do it itself; any other
+    solver solves a small random problem. Orienters warm up inside ``orient``.
+    """
+    if hasattr(solver, "warm_up"):
+        solver.warm_up()
+        return
+    if kind != "solver":
+        return
+    from qubo_bench.campaign.instances import random_ising_problem
+    from solvers.harness import run
+
+    run(solver, random_ising_problem(6, seed=0), time_limit=min(time_limit, 2.0), seed=0, catch_errors=False)
+
+
+def _spins_to_flips(payload, spins):
+    """Face flips of a solver's spins, the global sign chosen by the winding number."""
+    from qubo_bench.orientation import face_flips, outward_spins
+
+    patches = payload["patches"]
+    outward, _ = outward_spins(payload["instance"], patches, spins)
+    return face_flips(patches, outward)
+
+
+def _flips_to_spins(payload, flipped):
+    """Spins of an orienter's output when it flips whole patches; None when it splits one."""
+    patches = payload["patches"]
+    if patches is None:
+        return None
+    face_patch, patch_flip = patches.face_patch, patches.patch_flip
+    n = payload["problem"].n
+    reversed_in_patch = np.asarray(flipped, dtype=bool) ^ np.asarray(patch_flip, dtype=bool)  # (F,)
+    count = np.bincount(face_patch, minlength=n)
+    flipped_count = np.bincount(face_patch, weights=reversed_in_patch, minlength=n)
+    if np.any((flipped_count != 0) & (flipped_count != count)):
+        return None
+    return np.where(flipped_count > 0, -1, 1).astype(np.int8)
+
+
+def _truth_scores(payload, flipped) -> dict:
+    from qubo_bench.scoring import face_measures, ground_truth_scores
+
+    instance = payload["instance"]
+    if instance is None or instance.truth_flipped is None or flipped is None:
+        return {}
+    weights = face_measures(instance.vertices, instance.faces)
+    return ground_truth_scores(flipped, instance.truth_flipped, weights)
+
+
+def _result_row(result) -> dict:
+    spins = np.asarray(result.spins, dtype=np.int8)
+    info = dict(result.info or {})
+    energy = float(result.energy)
+    return {
+        "status": result.status,
+        "message": info.pop("error", None) or info.pop("reason", None),
+        "energy": energy if np.isfinite(energy) else None,
+        "spins": spins if result.status in ("ok", "timeout") else None,
+        "wall_time": float(result.wall_time),
+        "proven_optimal": bool(result.proven_optimal),
+        "lower_bound": None if result.lower_bound is None else float(result.lower_bound),
+        "trace": [(float(t), float(e)) for t, e in (result.trace or [])],
+        "info": info,
+    }
+
+
+def execute_task(task: dict, payload: dict, solver) -> dict:
+    """Run one task and score it; returns the run's result columns.
+
+    Parameters
+    ----------
+    task : dict
+        ``kind``, ``seed``, ``time_limit`` (see :class:`~qubo_bench.campaign.runner.Sandbox`).
+    payload : dict
+        :meth:`PreparedInstance.payload`.
+    solver
+        Built by :func:`build_solver`.
+    """
+    if task["kind"] == "solver":
+        from solvers.harness import run
+
+        result = run(solver, payload["problem"], time_limit=task["time_limit"], seed=task["seed"])
+        row = _result_row(result)
+        spins = row["spins"]
+        if payload["instance"] is not None and spins is not None and row["status"] in ("ok", "timeout"):
+            row.update(_truth_scores(payload, _spins_to_flips(payload, spins)))
+        return row
+    if payload["instance"] is None:
+        from qubo_bench.errors import InputError
+
+        raise InputError("orienters need geometry; this instance is a bare QUBO problem")
+    outcome = solver.orient(payload["instance"], seed=task["seed"])
+    flipped = np.asarray(outcome.flipped, dtype=bool)
+    spins = _flips_to_spins(payload, flipped)
+    row = {
+        "status": "ok",
+        "energy": None if spins is None else payload["problem"].energy(spins),
+        "spins": spins,
+        "wall_time": float(outcome.wall_time),
+        "proven_optimal": False,
+        "info": dict(outcome.info or {}),
+    }
+    row.update(_truth_scores(payload, flipped))
+    return row
+
+
+def _error_row(exc: BaseException) -> dict:
+    message = f"{type(exc).__name__}: {exc}".strip()
+    return {"status": "error", "message": " ".join(message.split())[:2000],
+            "info": {"traceback": traceback.format_exc()[-4000:]}}
+
+
+def main() -> None:
+    protocol_out = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)  # anything printed by solvers goes to stderr, never into the protocol
+    sys.stdout = sys.stderr
+    protocol_in = sys.stdin.buffer
+    init = read_frame(protocol_in)
+    if init is None:
+        return
+    sys.path[:] = init["sys_path"]
+    from qubo_bench.campaign.store import environment_info
+
+    environment = environment_info()
+    write_frame(protocol_out, ("ready", environment))
+    solvers = {}
+    warmed = set()
+    payloads = OrderedDict()
+    while True:
+        message = read_frame(protocol_in)
+        if message is None:  # the parent closed the pipe or died
+            return
+        task, payload = message
+        if payload is not None:
+            payloads[payload["instance_key"]] = payload
+            while len(payloads) > PAYLOAD_CACHE_SIZE:
+                payloads.popitem(last=False)
+        if task["instance_key"] not in payloads:  # evicted: ask the parent to send it again
+            write_frame(protocol_out, ("need_payload", task["instance_key"]))
+            payload = read_frame(protocol_in)
+            if payload is None:
+                return
+            payloads[payload["instance_key"]] = payload
+        payloads.move_to_end(task["instance_key"])
+        solver_key = (task["kind"], task["solver_name"], repr(sorted(task["params"].items())))
+        try:
+            if solver_key not in solvers:
+                solvers[solver_key] = build_solver(task["kind"], task["solver_name"], task["params"])
+            solver = solvers[solver_key]
+            if task.get("warmup", True) and solver_key not in warmed:
+                warm_up(task["kind"], solver, task["time_limit"])
+                warmed.add(solver_key)
+        except Exception as exc:
+            row = _error_row(exc)
+            row["message"] = "setup failed: " + row["message"]
+            write_frame(protocol_out, ("done", {**row, "environment": environment}))
+            continue
+        write_frame(protocol_out, ("started", time.time()))
+        try:
+            row = execute_task(task, payloads[task["instance_key"]], solver)
+        except Exception as exc:
+            row = _error_row(exc)
+        row["environment"] = environment
+        write_frame(protocol_out, ("done", row))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""``qubo-bench run [CAMPAIGN.toml]``: run a benchmark campaign and print its summary table."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+NAME = "run"
+HELP = "run a benchmark campaign (the embedded default without a file) and print the summary"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("campaign", nargs="?", default=None,
+                        help="campaign TOML file (default: the embedded default campaign)")
+    parser.add_argument("--db", default="results.sqlite",
+                        help="SQLite results store; runs already in it are skipped (default: results.sqlite)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="local worker processes (default: the number of CPUs, at most 2)")
+    parser.add_argument("--executor", choices=("local", "dask"), default="local",
+                        help="local process pool (default) or a Dask distributed cluster")
+    parser.add_argument("--scheduler", default=None, help="Dask scheduler address, with --executor dask")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary table")
+    parser.add_argument("--dry-run", action="store_true",
+                        help="validate the campaign and count its runs without running anything")
+
+
+def _default_workers() -> int:
+    try:
+        available = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        available = os.cpu_count() or 1
+    return max(1, min(2, available))
+
+
+def run(args) -> int:
+    from qubo_bench import scoring
+    from qubo_bench.campaign.definition import load_campaign
+    from qubo_bench.campaign.executors import DaskExecutor, LocalExecutor
+    from qubo_bench.campaign.runner import run_campaign
+    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.errors import InputError
+
+    campaign = load_campaign(args.campaign)
+    if args.executor == "dask":
+        if args.workers is not None:
+            raise InputError("--workers applies to the local executor; the Dask cluster sets its own workers")
+        executor = DaskExecutor(args.scheduler)
+    else:
+        if args.scheduler is not None:
+            raise InputError("--scheduler needs --executor dask")
+        executor = LocalExecutor(args.workers if args.workers is not None else _default_workers())
+    if args.dry_run:
+        runs = sum(len(s.seeds) for s in campaign.solvers) * len(campaign.instances)
+        print(f"{campaign.path}: campaign {campaign.name!r} is valid: {len(campaign.instances)} instances, "
+              f"{len(campaign.solvers)} solver configurations, {runs} runs at most (before skip rules)")
+        return 0
+    with ResultStore(args.db) as store:
+        outcome = run_campaign(campaign, store, executor, progress=not args.quiet)
+        runs = store.runs(campaign=campaign.name)
+        instances = store.instances()
+    statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
+    line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "
+            f"{outcome.skipped} skipped by rules, {outcome.ran} run now: {statuses}) in {outcome.elapsed:.1f} s")
+    if args.quiet:
+        print(line, file=sys.stderr)
+        return 0
+    campaign_instances = {r["instance_key"] for r in runs}
+    instances = {k: v for k, v in instances.items() if k in campaign_instances}
+    scored, optima = scoring.score_runs(runs, instances, campaign.references)
+    print(scoring.format_table(scoring.summary_table(scored, instances, optima), scoring.SUMMARY_COLUMNS))
+    print(line)
+    return 0
