@@ -3,14 +3,14 @@
 Meshes are read without any processing, so a polygon soup stays a soup; welding coincident
 vertices is an explicit option. Polygons are fan-triangulated and ``face_source`` remembers the
 input polygon of each triangle, so that :func:`write_geometry` can write the polygons back.
-Degenerate faces (a repeated vertex index, or zero area/length) are dropped with a warning and
-counted in ``meta["degenerate_faces_dropped"]``.
+Degenerate faces (a repeated vertex index, or zero area/length) are dropped with a logged
+warning and counted in ``meta["degenerate_faces_dropped"]``.
 """
 
 from __future__ import annotations
 
+import logging
 import os
-import warnings
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -29,6 +29,10 @@ __all__ = [
     "PATH_FORMATS",
     "WRITE_FORMATS",
 ]
+
+# A warning goes to the "qubo_bench" logger; with no logging configured, Python prints just the
+# message on stderr (one line).
+logger = logging.getLogger("qubo_bench.geometry_io")
 
 # Faces with area (3D) or length (2D) below this, relative to the bounding-box diagonal (squared
 # for area), count as degenerate.
@@ -253,7 +257,7 @@ def degenerate_face_mask(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def drop_degenerate_faces(instance: Instance, *, source: str | None = None) -> Instance:
-    """Remove degenerate faces with a warning; the count accumulates in ``meta``.
+    """Remove degenerate faces, logging a warning; the count accumulates in ``meta``.
 
     Returns
     -------
@@ -267,10 +271,11 @@ def drop_degenerate_faces(instance: Instance, *, source: str | None = None) -> I
     if n_dropped == 0:
         return instance
     where = f"{source}: " if source else ""
-    warnings.warn(
-        f"{where}dropped {n_dropped} degenerate face(s) (repeated vertex or zero "
-        f"{'area' if instance.dim == 3 else 'length'})",
-        stacklevel=2,
+    logger.warning(
+        "warning: %sdropped %d degenerate face(s) (repeated vertex or zero %s)",
+        where,
+        n_dropped,
+        "area" if instance.dim == 3 else "length",
     )
     keep = ~mask
     if not np.any(keep):

@@ -58,7 +58,7 @@ class Family:
     @property
     def description(self) -> str:
         doc = inspect.getdoc(self.build) or ""
-        return " ".join(doc.split("\n\n")[0].split())
+        return " ".join(doc.split("\n\n")[0].replace("``", "").split())
 
     def convert(self, name: str, value):
         """Check that ``name`` is a parameter and convert ``value`` (maybe a string) to its type."""
