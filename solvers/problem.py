@@ -118,6 +118,21 @@ class IsingProblem:
         """Energies of a batch of spin vectors, (m, n) of ±1 -> (m,)."""
         return ising_energies(self.Q, S, self.h, self.offset)
 
+    def local_fields(self, s) -> np.ndarray:
+        """Local fields f = h + 2·offdiag(Q)·s of one spin vector ``s`` (n,): (n,) float64.
+
+        Flipping spin k changes the energy by −2·s_k·f_k (see :meth:`flip_energy_changes`).
+        """
+        s = np.asarray(s, dtype=np.float64)
+        if s.shape != (self.n,):
+            raise ValueError(f"spin vector must have shape ({self.n},), got {s.shape}")
+        return self.h + 2.0 * (self.Q @ s - np.diag(self.Q) * s)
+
+    def flip_energy_changes(self, s) -> np.ndarray:
+        """ΔE_k = E(s with s_k flipped) − E(s) for every k: (n,) float64."""
+        s = np.asarray(s, dtype=np.float64)
+        return -2.0 * s * self.local_fields(s)
+
     def couplings(self):
         """Split into the dimod Ising form: (J (n, n) strictly upper, h (n,), offset).
 

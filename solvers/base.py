@@ -1,0 +1,256 @@
+"""The solver interface: a name, explicit keyword parameters, and ``solve(problem) -> Result``.
+
+Modelled on scikit-learn's ``BaseEstimator`` (every parameter an explicit keyword, stored under
+its own name, so ``get_params`` and ``clone`` work), on BenchOpt's ``Solver`` (``warm_up``,
+``skip(problem) -> (bool, reason)``, names like ``neal[num_reads=100]``) and on dimod's
+``Sampler`` (declared parameters, unknown ones refused with a clear message).
+
+A subclass implements ``_solve``; :meth:`Solver.solve` validates the arguments, handles n = 0,
+times the run and evaluates the energy through :mod:`solvers.problem`.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import inspect
+import time
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from solvers._params import ParameterError, check_time_limit, resolve_seed
+from solvers.problem import IsingProblem
+from solvers.result import Result
+
+__all__ = ["Solver", "SolverOutput", "Deadline", "ParameterError", "SolverSkipped", "check_problem"]
+
+
+class SolverSkipped(ValueError):
+    """The solver declines this problem (for example: too many variables for exhaustive search)."""
+
+
+def check_problem(problem) -> IsingProblem:
+    """``problem`` if it is an :class:`IsingProblem`, else a clear ``TypeError``."""
+    if not isinstance(problem, IsingProblem):
+        raise TypeError(f"expected an IsingProblem, got {type(problem).__name__}")
+    return problem
+
+
+class Deadline:
+    """A monotonic clock started at construction, with an optional time limit in seconds."""
+
+    def __init__(self, time_limit: float | None):
+        self.start = time.perf_counter()
+        self.time_limit = time_limit
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def remaining(self) -> float:
+        """Seconds left (``inf`` without a limit, never negative)."""
+        if self.time_limit is None:
+            return float("inf")
+        return max(0.0, self.time_limit - self.elapsed())
+
+    def expired(self) -> bool:
+        return self.time_limit is not None and self.elapsed() >= self.time_limit
+
+
+@dataclass
+class SolverOutput:
+    """What ``_solve`` hands back; :meth:`Solver.solve` adds the energy and the wall time.
+
+    Parameters
+    ----------
+    spins : (n,) array of ±1
+    status : {"ok", "timeout"}
+    proven_optimal : bool
+    lower_bound : float or None
+    trace : list of (seconds, energy)
+    info : dict
+    """
+
+    spins: np.ndarray
+    status: str = "ok"
+    proven_optimal: bool = False
+    lower_bound: float | None = None
+    trace: list = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+
+
+def _keyword_parameters(init) -> list[inspect.Parameter]:
+    params = list(inspect.signature(init).parameters.values())[1:]
+    return params
+
+
+class Solver:
+    """Base class of every solver.
+
+    Subclasses set ``name``, take **every parameter as an explicit keyword-only argument** of
+    ``__init__`` and store it under the same attribute name, and implement
+    ``_solve(problem, *, seed, deadline) -> SolverOutput``.
+
+    Class attributes
+    ----------------
+    name : str
+        Registry name.
+    exact : bool
+        The solver proves optimality when it finishes (exhaustive, cpsat).
+    reaches_small_optima : bool
+        A heuristic expected to find the optimum of any problem with n ≤ 12 with its defaults
+        (used by the conformance kit).
+    """
+
+    name: ClassVar[str] = ""
+    exact: ClassVar[bool] = False
+    reaches_small_optima: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        init = cls.__dict__.get("__init__")
+        if init is None or getattr(init, "_checks_parameters", False):
+            return
+        for param in _keyword_parameters(init):
+            if param.kind is not inspect.Parameter.KEYWORD_ONLY:
+                raise TypeError(
+                    f"{cls.__name__}.__init__ must declare every parameter as an explicit keyword-only "
+                    f"argument (after '*'); {param.name!r} is not"
+                )
+        allowed = tuple(p.name for p in _keyword_parameters(init))
+
+        @functools.wraps(init)
+        def checked_init(self, *args, **params):
+            if args:
+                raise ParameterError(f"{cls.__name__} takes keyword parameters only, got {len(args)} positional")
+            unknown = [k for k in params if k not in allowed]
+            if unknown:
+                label = cls.name or cls.__name__
+                known = ", ".join(allowed) or "none"
+                raise ParameterError(
+                    f"solver {label!r} has no parameter {unknown[0]!r}; its parameters are: {known}"
+                )
+            init(self, **params)
+
+        checked_init._checks_parameters = True
+        cls.__init__ = checked_init
+
+    def __init__(self):
+        pass
+
+    # ------------------------------------------------------------------ parameters
+
+    @classmethod
+    def parameter_defaults(cls) -> dict:
+        """Each parameter's default, in declaration order."""
+        return {p.name: p.default for p in _keyword_parameters(cls.__init__)}
+
+    @classmethod
+    def parameter_names(cls) -> tuple[str, ...]:
+        return tuple(cls.parameter_defaults())
+
+    def get_params(self) -> dict:
+        """The current parameter values (``type(self)(**self.get_params())`` is an equal solver)."""
+        return {name: getattr(self, name) for name in self.parameter_names()}
+
+    def with_params(self, **changes) -> Solver:
+        """A new solver of the same class with some parameters changed (unknown ones refused)."""
+        return type(self)(**{**self.get_params(), **changes})
+
+    @property
+    def label(self) -> str:
+        """BenchOpt-style name: ``neal[num_reads=200]``, listing parameters that differ from defaults."""
+        defaults = self.parameter_defaults()
+        changed = []
+        for key, value in self.get_params().items():
+            default = defaults[key]
+            same = value is default
+            if not same:
+                try:
+                    same = bool(np.all(value == default)) and np.shape(value) == np.shape(default)
+                except Exception:
+                    same = False
+            if not same:
+                changed.append(f"{key}={value!r}" if isinstance(value, str) else f"{key}={value}")
+        return f"{self.name}[{','.join(changed)}]" if changed else self.name
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({args})"
+
+    # ------------------------------------------------------------------ availability, skipping
+
+    #: Modules that must import for the solver to work (checked by :meth:`check_available`).
+    requires: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def check_available(cls) -> tuple[bool, str]:
+        """(True, "") if every module in ``requires`` imports, else (False, reason)."""
+        for module in cls.requires:
+            try:
+                importlib.import_module(module)
+            except Exception as exc:  # ImportError, but also broken installs
+                return False, f"cannot import {module}: {exc}"
+        return True, ""
+
+    def skip(self, problem: IsingProblem) -> tuple[bool, str]:
+        """(True, reason) if this solver declines ``problem``; the default accepts everything."""
+        return False, ""
+
+    def warm_up(self) -> None:
+        """Compile or load whatever is compiled lazily, so that timing never includes it."""
+
+    # ------------------------------------------------------------------ solving
+
+    def solve(self, problem: IsingProblem, *, time_limit: float | None = None, seed: int | None = None) -> Result:
+        """Minimise E(s) = sᵀQs + hᵀs + offset.
+
+        Parameters
+        ----------
+        problem : IsingProblem
+        time_limit : float, optional
+            Seconds for the whole call; the best spins so far are returned with status
+            ``timeout`` when it is reached.
+        seed : int, optional
+            In [0, 2³²). Without one, a seed is drawn and recorded in ``info['seed']``.
+
+        Returns
+        -------
+        Result
+
+        Raises
+        ------
+        SolverSkipped
+            If :meth:`skip` declines the problem.
+        """
+        check_problem(problem)
+        time_limit = check_time_limit(time_limit)
+        seed = resolve_seed(seed)
+        skipped, reason = self.skip(problem)
+        if skipped:
+            raise SolverSkipped(reason)
+        deadline = Deadline(time_limit)
+        if problem.n == 0:
+            output = SolverOutput(np.zeros(0, np.int8), proven_optimal=True, lower_bound=problem.offset)
+        else:
+            output = self._solve(problem, seed=seed, deadline=deadline)
+        wall_time = deadline.elapsed()
+        spins = np.asarray(output.spins)
+        if spins.shape != (problem.n,):
+            raise RuntimeError(f"{self.name}: _solve returned spins of shape {spins.shape}, expected ({problem.n},)")
+        info = {"seed": seed, **output.info}
+        return Result(
+            spins=spins,
+            energy=problem.energy(spins),
+            wall_time=wall_time,
+            status=output.status,
+            proven_optimal=output.proven_optimal,
+            lower_bound=output.lower_bound,
+            trace=output.trace,
+            info=info,
+            solver=self.label,
+        )
+
+    def _solve(self, problem: IsingProblem, *, seed: int, deadline: Deadline) -> SolverOutput:
+        raise NotImplementedError(f"{type(self).__name__} must implement _solve")

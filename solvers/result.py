@@ -1,0 +1,109 @@
+"""What a solver run returns: spins, energy, timing, status, proof, trace and solver-specific info."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Result", "STATUSES"]
+
+#: ``ok``: finished normally; ``timeout``: stopped by the time limit (best spins so far);
+#: ``error``: the solver raised (message in ``info['error']``); ``skipped``: the solver declined
+#: the problem (reason in ``info['reason']``). The last two carry no spins.
+STATUSES = ("ok", "timeout", "error", "skipped")
+
+
+def _json_safe(value):
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        return _json_safe(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return str(value)
+
+
+@dataclass
+class Result:
+    """One solver run on one problem.
+
+    Parameters
+    ----------
+    spins : (n,) int8
+        The best assignment found, values ±1 (empty for ``error`` and ``skipped``).
+    energy : float
+        Its energy E(spins) (NaN without spins). Filled by :meth:`solvers.Solver.solve` and
+        recomputed by :func:`solvers.harness.run` from the problem.
+    wall_time : float
+        Seconds.
+    status : {"ok", "timeout", "error", "skipped"}
+    proven_optimal : bool
+        The solver proved ``energy`` is the minimum.
+    lower_bound : float or None
+        A proven lower bound on the minimum energy, where the solver has one.
+    trace : list of (float, float)
+        (seconds since the start, energy) at each improvement.
+    info : dict
+        Solver-specific details (seed used, per-read energies, degeneracy, gap, …).
+    solver : str
+        Name of the solver that produced it.
+    """
+
+    spins: np.ndarray
+    energy: float
+    wall_time: float
+    status: str = "ok"
+    proven_optimal: bool = False
+    lower_bound: float | None = None
+    trace: list = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+    solver: str = ""
+
+    def __post_init__(self):
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+        spins = np.asarray(self.spins)
+        if spins.ndim != 1:
+            raise ValueError(f"spins must be 1-D (n,), got shape {spins.shape}")
+        if spins.size and not np.all((spins == 1) | (spins == -1)):
+            raise ValueError("spins must all be -1 or +1")
+        self.spins = spins.astype(np.int8, copy=False)
+        self.energy = float(self.energy)
+        self.wall_time = float(self.wall_time)
+        self.proven_optimal = bool(self.proven_optimal)
+        if self.lower_bound is not None:
+            self.lower_bound = float(self.lower_bound)
+        self.trace = [(float(t), float(e)) for t, e in self.trace]
+
+    @property
+    def gap(self) -> float | None:
+        """energy − lower_bound (absolute), or None without a bound."""
+        if self.lower_bound is None:
+            return None
+        return self.energy - self.lower_bound
+
+    def to_dict(self, *, spins: bool = True) -> dict:
+        """A JSON-serialisable dict (spins as a list of ±1 unless ``spins=False``)."""
+        out = {
+            "solver": self.solver,
+            "status": self.status,
+            "energy": self.energy,
+            "proven_optimal": self.proven_optimal,
+            "lower_bound": self.lower_bound,
+            "gap": self.gap,
+            "wall_time": self.wall_time,
+            "n": int(self.spins.size),
+            "trace": [list(p) for p in self.trace],
+            "info": self.info,
+        }
+        if spins:
+            out["spins"] = self.spins.tolist()
+        return _json_safe(out)
