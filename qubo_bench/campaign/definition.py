@@ -321,7 +321,19 @@ def _parse_instances(ctx, entries, base_dir) -> list:
             if family != RANDOM_ISING and family not in FAMILIES:
                 known = sorted(FAMILIES) + [RANDOM_ISING]
                 raise ctx.error(f"unknown family {family!r} (known: {', '.join(known)})", "instances", index, "family")
-            for params in _expand_grid(ctx, entry.get("params", {}), entry.get("grid", {}), "instances", index):
+            fixed = dict(entry.get("params", {}))
+            if isinstance(fixed.get("mesh"), str) and not os.path.isabs(fixed["mesh"]):
+                fixed["mesh"] = os.path.join(base_dir, fixed["mesh"])  # relative to the campaign file
+            if family in FAMILIES:
+                for where in ("params", "grid"):
+                    for key, value in entry.get(where, {}).items():
+                        values = value if where == "grid" and isinstance(value, list) else [value]
+                        try:
+                            for one in values:
+                                FAMILIES[family].convert(key, one)
+                        except InputError as exc:
+                            raise ctx.error(str(exc), "instances", index, f"{where}.{key}") from None
+            for params in _expand_grid(ctx, fixed, entry.get("grid", {}), "instances", index):
                 if family == RANDOM_ISING:
                     unknown = set(params) - _RANDOM_ISING_PARAMS
                     if unknown or "n" not in params:

@@ -144,7 +144,8 @@ class DaskExecutor:
         futures = {}
         try:
             used = {t["instance_key"] for t in tasks}
-            scattered = {key: client.scatter(payloads[key], hash=False) for key in used}
+            # A list, not the dict itself: scattering a dict scatters its values under its keys.
+            scattered = {key: client.scatter([payloads[key]], hash=False)[0] for key in used}
             for task in tasks:
                 future = client.submit(run_in_thread_sandbox, task, scattered[task["instance_key"]],
                                        self.setup_limit, pure=False, key=f"qubo-bench-run-{task['run_key']}")

@@ -1,0 +1,69 @@
+"""Resume after SIGKILL: a killed campaign loses no stored run, and finishing it adds no duplicate."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+TESTS = os.path.dirname(os.path.abspath(__file__))
+
+CAMPAIGN = """
+[campaign]
+name = "killme"
+time_limit = 5
+
+[[instances]]
+family = "random_ising"
+grid = { n = [3, 4, 5, 6] }
+
+[[solvers]]
+name = "campaign_solvers:InstantSolver"
+params = { delay = 0.04 }
+repetitions = 10
+"""
+TOTAL = 40
+
+
+def _count(db):
+    if not os.path.exists(db):
+        return 0
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as conn:
+            return conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    except sqlite3.OperationalError:  # the tables are not created yet
+        return 0
+
+
+def _start(campaign, db):
+    env = {**os.environ, "PYTHONPATH": TESTS + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.Popen([sys.executable, "-m", "qubo_bench", "run", str(campaign), "--db", str(db),
+                             "--workers", "1", "--quiet"],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+
+
+def test_sigkill_then_resume_gives_exact_rows(tmp_path):
+    campaign = tmp_path / "killme.toml"
+    campaign.write_text(CAMPAIGN)
+    db = str(tmp_path / "results.sqlite")
+    for kill_at in (6, 20):
+        proc = _start(campaign, db)
+        deadline = time.monotonic() + 90
+        while _count(db) < kill_at and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert proc.poll() is None, "the campaign finished before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)  # the CLI and its worker process, mid-campaign
+        proc.wait()
+        stored = _count(db)
+        assert kill_at <= stored < TOTAL
+    proc = _start(campaign, db)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr.decode()
+    assert f"{TOTAL} runs ({stored} already in" in stderr.decode()
+    with sqlite3.connect(db) as conn:
+        count, distinct = conn.execute("SELECT COUNT(*), COUNT(DISTINCT run_key) FROM runs").fetchone()
+        statuses = {s for (s,) in conn.execute("SELECT DISTINCT status FROM runs")}
+        seeds = conn.execute("SELECT COUNT(DISTINCT instance_key || ':' || seed) FROM runs").fetchone()[0]
+    assert count == distinct == seeds == TOTAL
+    assert statuses == {"ok"}
