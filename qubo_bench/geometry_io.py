@@ -92,7 +92,7 @@ def load_geometry(path, *, weld: float | None = None) -> Instance:
     except InputError as exc:
         message = str(exc)
         raise InputError(message if message.startswith(path) else f"{path}: {message}") from None
-    except (OSError, ValueError, IndexError, KeyError, TypeError, UnicodeDecodeError) as exc:
+    except Exception as exc:  # noqa: BLE001 -- any parser failure means the file is unreadable
         raise InputError(f"{path}: unreadable {fmt.upper()} file ({' '.join(str(exc).split())})") from None
     instance.meta.setdefault("source", path)
     if weld is not None:
