@@ -143,6 +143,7 @@ def draw_gallery_2d(rows, row_labels=None, *, title=""):
     n_rows = len(rows)
     n_cols = max(len(r) for r in rows)
     fig = new_figure(width=3.0 * n_cols + 0.9, height=3.05 * n_rows + 0.6)
+    fig.get_layout_engine().set(h_pad=0.12, hspace=0.06)
     axes = fig.subplots(n_rows, n_cols, squeeze=False)
     norm = TwoSlopeNorm(**WINDING_NORM)
     image = None

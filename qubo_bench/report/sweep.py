@@ -1,0 +1,152 @@
+"""Beyond the paper: how often argmin E is the truth, against attachment size and gap width.
+
+Each :class:`Sweep` varies one generator knob over a grid, draws several seeds per value,
+minimizes exhaustively and records whether the optimum equals the truth up to a global flip
+(:func:`qubo_bench.scoring.differs_beyond_global_flip`) and its accuracy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from qubo_bench import scoring
+from qubo_bench.energy import assemble_instance
+from qubo_bench.generators import generate
+from qubo_bench.orientation import face_flips, outward_spins
+from qubo_bench.report.curves_data import Curve, Series
+from qubo_bench.report.paper_cases import brute_force, exact_solver
+from qubo_bench.report.writers import Column, Table
+
+__all__ = ["Sweep", "SWEEPS", "QUICK_SWEEPS", "run_sweep", "sweep_table", "sweep_curve"]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One knob of one family, varied over ``values`` with ``params`` fixed.
+
+    Parameters
+    ----------
+    family : str
+    knob : str
+        The generator parameter varied.
+    values : tuple
+    params : dict
+        The other generator parameters (kept small enough for exhaustive search).
+    label : str
+        The x-axis label, with units.
+    group : str
+        ``"attachment size"`` or ``"gap width"``: sweeps of a group share a figure.
+    """
+
+    family: str
+    knob: str
+    values: tuple
+    params: dict
+    label: str
+    group: str
+
+
+SWEEPS = (
+    Sweep("torso2d", "attachment_size", (0.03, 0.06, 0.12, 0.2, 0.3, 0.45), {"segments": 96},
+          "attachment chord / torso height", "attachment size"),
+    Sweep("attachments3d", "size", (0.02, 0.04, 0.06, 0.1, 0.15), {"faces": 600, "patches": 4},
+          "attachment radius / body diagonal", "attachment size"),
+    Sweep("gaps2d", "gap", (1, 2, 4, 8), {"segments": 64, "pieces": 4},
+          "gap width [segments missing per cut, of 64]", "gap width"),
+    Sweep("gaps3d", "gap", (1, 2, 3), {"faces": 640, "patches": 6},
+          "gap width [rings of faces deleted per cut]", "gap width"),
+)
+
+QUICK_SWEEPS = (
+    Sweep("torso2d", "attachment_size", (0.06, 0.3), {"segments": 64},
+          "attachment chord / torso height", "attachment size"),
+    Sweep("gaps2d", "gap", (1, 4), {"segments": 48, "pieces": 4},
+          "gap width [segments missing per cut, of 48]", "gap width"),
+)
+
+
+def run_sweep(sweep: Sweep, seeds, *, solver=None) -> list:
+    """One row per (value, seed): n, whether argmin E = truth up to a flip, accuracy of the optimum.
+
+    Returns
+    -------
+    rows : list of dict
+        ``family``, ``knob``, ``value``, ``seed``, ``n``, ``argmin_is_truth``, ``accuracy``,
+        ``accuracy_up_to_flip``.
+    """
+    solver = solver or exact_solver()
+    rows = []
+    for value in sweep.values:
+        for seed in seeds:
+            instance = generate(sweep.family, seed=seed, **{**sweep.params, sweep.knob: value})
+            model = assemble_instance(instance)
+            spins, _, _ = brute_force(model.problem, solver)
+            spins, _ = outward_spins(instance, model.patches, spins)
+            flipped = face_flips(model.patches, spins)
+            weights = scoring.face_measures(instance.vertices, instance.faces)
+            scores = scoring.ground_truth_scores(flipped, instance.truth_flipped, weights)
+            rows.append({
+                "family": sweep.family, "knob": sweep.knob, "value": value, "seed": seed,
+                "n": model.problem.n, "argmin_is_truth": not scores["truth_mismatch"],
+                "accuracy": scores["accuracy"], "accuracy_up_to_flip": scores["accuracy_up_to_flip"],
+            })
+    return rows
+
+
+def _aggregate(rows):
+    groups = {}
+    for row in rows:
+        groups.setdefault((row["family"], row["knob"], row["value"]), []).append(row)
+    out = []
+    for (family, knob, value), group in groups.items():
+        out.append({
+            "family": family, "knob": knob, "value": value, "seeds": len(group),
+            "n": f"{min(r['n'] for r in group)}–{max(r['n'] for r in group)}",
+            "share_truth": float(np.mean([r["argmin_is_truth"] for r in group])),
+            "accuracy_up_to_flip": float(np.mean([r["accuracy_up_to_flip"] for r in group])),
+            "worst_accuracy_up_to_flip": float(np.min([r["accuracy_up_to_flip"] for r in group])),
+        })
+    return out
+
+
+def sweep_table(rows) -> Table:
+    """Per (family, knob value): share of seeds with argmin E = truth, and the optimum's accuracy."""
+    return Table(
+        name="sweep",
+        title="Beyond the paper: share of instances whose energy optimum is the truth (up to a global "
+              "flip), against attachment size and gap width; exhaustive minimization.",
+        columns=[Column("family", "family", ""), Column("knob", "knob", ""), Column("value", "value", ".3g"),
+                 Column("seeds", "seeds", "d"), Column("n", "n", ""),
+                 Column("share_truth", "argmin E = truth", ".2f"),
+                 Column("accuracy_up_to_flip", "mean acc. (up to flip)", ".3f"),
+                 Column("worst_accuracy_up_to_flip", "worst acc. (up to flip)", ".3f")],
+        rows=_aggregate(rows),
+    )
+
+
+def sweep_curve(sweeps, rows, group: str) -> Curve:
+    """Share of argmin E = truth against the knob, one series per family of ``group``."""
+    aggregated = _aggregate(rows)
+    series, labels = [], []
+    for sweep in sweeps:
+        if sweep.group != group:
+            continue
+        points = [r for r in aggregated if r["family"] == sweep.family and r["knob"] == sweep.knob]
+        if not points:
+            continue
+        series.append(Series(f"{sweep.family} ({sweep.label})", [p["value"] for p in points],
+                             [p["share_truth"] for p in points]))
+        labels.append(sweep.label)
+    seeds = max((r["seeds"] for r in aggregated), default=0)
+    return Curve(
+        name=f"sweep_{group.replace(' ', '_')}",
+        title=f"How often argmin E is the truth, against {group}",
+        xlabel=group + " (see legend for units)",
+        ylabel="share of instances with argmin E = truth",
+        series=series,
+        xscale="log" if group == "attachment size" else "linear",
+        ylim=(-0.03, 1.03),
+        note=f"Exhaustive minimization, up to {seeds} seeds per point; 'truth' means equal up to a global flip.",
+    )
