@@ -69,3 +69,18 @@ def random_polylines(rng, n_patches=4, spacing=2.5, points=(3, 6)):
         endpoint_patch += [patch, patch]
     return (np.array(vertices), np.array(segments), np.array(segment_patch), np.array(endpoints),
             np.array(charge), np.array(endpoint_patch))
+
+
+def sphere_with_gaps(subdivisions=2, gap=0.12):
+    """An outward icosphere with bands of faces removed around x = 0 and z = 0: separated patches.
+
+    Returns
+    -------
+    vertices : (V, 3), faces : (F, 3) int, consistently outward
+    """
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
+    centroids = sphere.triangles_center
+    keep = (np.abs(centroids[:, 0]) > gap) & (np.abs(centroids[:, 2]) > gap)
+    return np.asarray(sphere.vertices), np.asarray(sphere.faces[keep])
