@@ -76,7 +76,11 @@ def test_stl_round_trip(tmp_path):
     out = orient(tmp_path, source, "out.stl")
     given, written = load_geometry(source), load_geometry(out)
     assert written.n_faces == given.n_faces
-    np.testing.assert_array_equal(written.vertices, given.vertices)
+    # STL has no vertex list, only triangle corners: the same corners, exactly, face by face
+    def corners(mesh):
+        return [sorted(map(tuple, triangle)) for triangle in mesh.vertices[mesh.faces].tolist()]
+
+    assert corners(written) == corners(given)
     volume = trimesh.Trimesh(written.vertices, written.faces).volume  # outward: positive volume
     assert volume == pytest.approx(6.0)
 

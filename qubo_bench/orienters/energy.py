@@ -57,7 +57,7 @@ def orient_by_energy(
     from qubo_bench.orientation import face_flips, outward_spins
     from qubo_bench.sign_aware import sign_aware_problem
     from solvers.harness import run as run_solver
-    from solvers.registry import get_solver
+    from solvers.registry import make_solver
 
     if energy not in ENERGIES:
         raise InputError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGIES)}")
@@ -74,6 +74,8 @@ def orient_by_energy(
     model = assemble_instance(instance, **kwargs)
     patches, problem = model.patches, model.problem
     lap("assemble")
+    patch_time = model.timings.get("patches", 0.0)
+    stages = {"patches": patch_time, "assemble": stages["assemble"] - patch_time}
     if energy == "dirichlet+rays":
         from qubo_bench.orienters.ray_visibility import visibility_votes
 
@@ -83,7 +85,7 @@ def orient_by_energy(
         )
         problem = sign_aware_problem(problem, votes, lam)
         lap("rays")
-    qubo_solver = get_solver(solver)
+    qubo_solver = make_solver(solver)
     result = run_solver(qubo_solver, problem, time_limit=time_limit, seed=seed)
     lap("solve")
     if result.status not in ("ok", "timeout"):
