@@ -165,19 +165,21 @@ class CPSATSolver(Solver):
         B = np.rint(np.ldexp(b, k)).astype(np.int64)  # (n,)
 
         model = cp_model.CpModel()
-        x = [model.new_bool_var(f"x{i}") for i in range(n)]
+        x = [model.new_bool_var("") for _ in range(n)]
+        not_x = [v.Not() for v in x]
         variables, weights = [], []
         for i in np.flatnonzero(B):
             variables.append(x[i])
             weights.append(int(B[i]))
         fallback = self.hint if self.hint is not None else -np.ones(n, np.int8)
         hint_x = (fallback + 1) // 2
+        build_start = deadline.elapsed()
         for t, (i, j, coef) in enumerate(zip(rows.tolist(), cols.tolist(), A.tolist())):
             if coef == 0:
                 continue
-            y = model.new_bool_var(f"y{i}_{j}")
+            y = model.new_bool_var("")
             if coef > 0:
-                model.add_bool_or([x[i].Not(), x[j].Not(), y])
+                model.add_bool_or([not_x[i], not_x[j], y])
             else:
                 model.add_implication(y, x[i])
                 model.add_implication(y, x[j])
@@ -185,9 +187,12 @@ class CPSATSolver(Solver):
                 model.add_hint(y, int(hint_x[i] * hint_x[j]))
             variables.append(y)
             weights.append(coef)
-            if t % 4096 == 0 and deadline.expired():
-                info = {"cp_sat_status": "NOT_STARTED", "reason": "time limit reached while building the model"}
-                return SolverOutput(fallback.copy(), "timeout", False, None, [], info)
+            if t % 2048 == 2047 and deadline.time_limit is not None:
+                # Give up as soon as the model is not expected to be built in time.
+                projected = (deadline.elapsed() - build_start) * len(A) / (t + 1)
+                if build_start + projected >= deadline.time_limit:
+                    info = {"cp_sat_status": "NOT_STARTED", "reason": "the time limit ends before the model is built"}
+                    return SolverOutput(fallback.copy(), "timeout", False, None, [], info)
         if self.hint is not None:
             for i in range(n):
                 model.add_hint(x[i], int(hint_x[i]))
@@ -211,9 +216,9 @@ class CPSATSolver(Solver):
             spins = np.array([2 * int(solver.boolean_value(v)) - 1 for v in x], dtype=np.int8)
         else:
             spins = fallback.copy()
-        bound = solver.best_objective_bound
         lower_bound = None
-        if math.isfinite(bound):
+        bound = solver.best_objective_bound
+        if status in (cp_model.OPTIMAL, cp_model.FEASIBLE) and math.isfinite(bound):
             bound_int = math.floor(bound + 1e-6)  # the objective is integral
             lower_bound = _float_below(Fraction(bound_int) / Fraction(2) ** k + Fraction(c0) - Fraction(delta))
             energy = problem.energy(spins)

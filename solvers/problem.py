@@ -85,7 +85,7 @@ class IsingProblem:
         scale = max(1.0, float(np.max(np.abs(Q)))) if Q.size else 1.0
         if not np.allclose(Q, Q.T, rtol=0.0, atol=1e-12 * scale):
             i, j = np.unravel_index(np.argmax(np.abs(Q - Q.T)), Q.shape)
-            raise ValueError(f"Q is not symmetric: Q[{i},{j}] = {Q[i, j]!r} but Q[{j},{i}] = {Q[j, i]!r}")
+            raise ValueError(f"Q is not symmetric: Q[{i},{j}] = {float(Q[i, j])!r} but Q[{j},{i}] = {float(Q[j, i])!r}")
         Q = 0.5 * (Q + Q.T)
         n = Q.shape[0]
         h = np.zeros(n) if self.h is None else np.array(self.h, dtype=np.float64, copy=True).reshape(-1)

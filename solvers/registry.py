@@ -27,6 +27,7 @@ __all__ = [
     "solver_info",
     "get_solver_class",
     "make_solver",
+    "get_solver",
 ]
 
 ENTRY_POINT_GROUP = "qubo_bench.solvers"
@@ -164,3 +165,7 @@ def get_solver_class(name: str) -> type:
 def make_solver(name: str, **params) -> Solver:
     """An instance of solver ``name`` with ``params`` (unknown parameters are refused)."""
     return get_solver_class(name)(**params)
+
+
+#: Alias of :func:`make_solver` (``get_solver(name, **params)`` returns an instance).
+get_solver = make_solver

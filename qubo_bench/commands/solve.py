@@ -1,0 +1,100 @@
+"""``qubo-bench solve``: run one solver on one problem and print the result (text or JSON)."""
+
+from __future__ import annotations
+
+import ast
+import json
+
+from qubo_bench.errors import InputError
+
+NAME = "solve"
+HELP = "solve an Ising problem (energy file, OR-Library, MQLib, BQM or geometry) with one solver"
+
+#: Spins are printed in text mode up to this many variables.
+_MAX_SPINS_SHOWN = 200
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("problem", metavar="PROBLEM",
+                        help="energy .npz, OR-Library bqp file (with --index), MQLib file, dimod BQM file, or geometry")
+    parser.add_argument("--solver", required=True, metavar="NAME", help="solver name (see 'qubo-bench solvers')")
+    parser.add_argument("--param", action="append", default=[], metavar="K=V",
+                        help="solver parameter, repeatable (numbers, true/false, none, a,b for pairs)")
+    parser.add_argument("--time-limit", type=float, default=None, metavar="T", help="seconds")
+    parser.add_argument("--seed", type=int, default=None, metavar="S", help="random seed in [0, 2**32)")
+    parser.add_argument("--index", type=int, default=None, metavar="K",
+                        help="instance number (1-based) in an OR-Library file")
+    parser.add_argument("--method", default=None, help="geometry only: assembly method (default boundary)")
+    parser.add_argument("--eps", type=float, default=None, help="geometry only: relative ε")
+    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def parse_value(text: str):
+    """A parameter value from the command line: bool, None, int, float, tuple (a,b) or string."""
+    lowered = text.strip().lower()
+    if lowered in ("true", "yes"):
+        return True
+    if lowered in ("false", "no"):
+        return False
+    if lowered in ("none", "null"):
+        return None
+    if "," in text and not text.strip().startswith(("[", "(")):
+        return tuple(parse_value(part) for part in text.split(","))
+    try:
+        value = ast.literal_eval(text.strip())
+    except (ValueError, SyntaxError):
+        return text
+    if isinstance(value, list):
+        return tuple(value)
+    return value
+
+
+def parse_params(items) -> dict:
+    """``["k=v", ...]`` to a dict; a malformed item raises :class:`InputError`."""
+    params = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise InputError(f"malformed parameter {item!r}: expected NAME=VALUE, e.g. --param num_reads=100")
+        if key in params:
+            raise InputError(f"parameter {key!r} given twice")
+        params[key] = parse_value(value)
+    return params
+
+
+def _text(problem, result) -> str:
+    lines = [f"problem     {problem.name or '?'} (n = {problem.n})", f"solver      {result.solver}",
+             f"status      {result.status}", f"energy      {result.energy!r}"]
+    if result.proven_optimal:
+        lines.append("optimal     proven")
+    if result.lower_bound is not None:
+        lines.append(f"lower bound {result.lower_bound!r} (gap {result.gap:.6g})")
+    lines.append(f"wall time   {result.wall_time:.4f} s")
+    if "degeneracy" in result.info and result.info["degeneracy"] is not None:
+        lines.append(f"degeneracy  {result.info['degeneracy']}")
+    if result.spins.size <= _MAX_SPINS_SHOWN:
+        lines.append("spins       " + "".join("+" if s > 0 else "-" for s in result.spins.tolist()))
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from qubo_bench.problems import load_problem
+    from solvers.harness import run as run_solver
+    from solvers.registry import make_solver
+
+    params = parse_params(args.param)
+    solver = make_solver(args.solver, **params)
+    problem = load_problem(args.problem, index=args.index, method=args.method, eps=args.eps)
+    skipped, reason = solver.skip(problem)
+    if skipped:
+        raise InputError(f"solver {args.solver!r} cannot solve this problem: {reason}")
+    result = run_solver(solver, problem, time_limit=args.time_limit, seed=args.seed, catch_errors=False)
+    if args.json:
+        payload = {"problem": problem.name, "problem_hash": problem.content_hash(), **result.to_dict()}
+        if "read_energies" in payload["info"] and len(payload["info"]["read_energies"]) > 1000:
+            payload["info"]["read_energies"] = payload["info"]["read_energies"][:1000]
+        print(json.dumps(payload))
+    else:
+        print(_text(problem, result))
+    return 0
