@@ -35,11 +35,47 @@ def torus(faces: int):
     return _trimesh_arrays(trimesh.creation.torus(1.0, 0.35, major_sections=major, minor_sections=minor))
 
 
-def capsule(faces: int):
-    import trimesh
-
-    count = max(4, int(np.round(np.sqrt(faces / 2))))
-    return _trimesh_arrays(trimesh.creation.capsule(height=1.5, radius=0.5, count=[count, count]))
+def capsule(faces: int, radius: float = 0.5, height: float = 1.5):
+    """Capsule along z (cylinder of ``height`` with hemispherical caps), with near-uniform
+    triangles: rings are evenly spaced by arc length along the profile."""
+    profile_length = np.pi * radius + height
+    # A grid of n_rows × n_around quads has about 2·n_rows·n_around triangles.
+    spacing = np.sqrt(2 * np.pi * radius * profile_length / max(faces / 2, 8))
+    n_around = max(6, int(np.round(2 * np.pi * radius / spacing)))
+    n_rows = max(3, int(np.round(profile_length / spacing)))
+    s = np.linspace(0, profile_length, n_rows + 1)[1:-1]  # arc length from the bottom pole
+    cap = np.pi * radius / 2
+    angle = np.clip(s, None, cap) / radius - np.pi / 2  # latitude on the bottom cap
+    top_angle = (np.clip(s - cap - height, 0, None)) / radius
+    r = np.where(s < cap, radius * np.cos(angle), np.where(s > cap + height, radius * np.cos(top_angle), radius))
+    z = np.where(
+        s < cap,
+        -height / 2 + radius * np.sin(angle),
+        np.where(s > cap + height, height / 2 + radius * np.sin(top_angle), s - cap - height / 2),
+    )
+    phi = 2 * np.pi * np.arange(n_around) / n_around
+    rings = np.stack(
+        [np.outer(r, np.cos(phi)).ravel(), np.outer(r, np.sin(phi)).ravel(), np.repeat(z, n_around)], axis=1
+    )
+    n_rings = len(s)
+    bottom, top = n_rings * n_around, n_rings * n_around + 1
+    vertices = np.concatenate([rings, [[0, 0, -height / 2 - radius], [0, 0, height / 2 + radius]]])
+    row, col = np.meshgrid(np.arange(n_rings - 1), np.arange(n_around), indexing="ij")
+    a = row * n_around + col
+    b = row * n_around + (col + 1) % n_around
+    c, d = a + n_around, b + n_around
+    around = np.arange(n_around)
+    following = (around + 1) % n_around
+    last_ring = (n_rings - 1) * n_around
+    triangles = np.concatenate(
+        [
+            np.stack([a, b, d], -1).reshape(-1, 3),
+            np.stack([a, d, c], -1).reshape(-1, 3),
+            np.stack([np.full(n_around, bottom), following, around], -1),
+            np.stack([np.full(n_around, top), last_ring + around, last_ring + following], -1),
+        ]
+    )
+    return vertices, triangles.astype(np.int64)
 
 
 def box(faces: int):
