@@ -85,9 +85,9 @@ def build_solver(kind: str, name: str, params: dict):
         from qubo_bench.orienters import get_orienter
 
         return get_orienter(name, **params)
-    from solvers.registry import get_solver
+    from solvers.registry import make_solver
 
-    return get_solver(name, **params)
+    return make_solver(name, **params)
 
 
 def warm_up(kind: str, solver, time_limit: float) -> None:
