@@ -10,8 +10,11 @@ module adds a linear term that can, from the visibility votes of the patches
   its front sees out. Patches hidden from both sides (inside a body, between walls) have v_i ≈ 0
   and are left to the Dirichlet energy.
 - r_i, patch i's coupling mass, makes λ scale-free: flipping patch i alone changes sᵀQs by at
-  most 4·r_i and hᵀs by 2·λ·|v_i|·r_i, so for λ ≥ 2 a unanimous vote outweighs any Dirichlet pull
-  on a lone patch, and for λ = 1 (the default) it outweighs any pull less than half the maximum.
+  most 4·r_i and hᵀs by 2·λ·|v_i|·r_i, so for λ ≥ 2 a unanimous vote (|v_i| = 1) outweighs any
+  Dirichlet pull on a lone patch. Votes are rarely unanimous (a partly buried patch sees out from
+  part of its area only), so the default λ = 4 lets a vote of |v_i| ≥ ½ win. It was chosen from a
+  sweep λ ∈ {0.5, 1, 2, 4, 8} over the generated families (docs/orient.md): λ ≤ 2 still leaves
+  attachments misoriented, λ ≥ 4 restores every one, and no family got worse.
   The diagonal is left out: it is a constant, s_i² = 1.
 - A closed patch has a zero row (MATH.md §3). Its r_i is replaced by the mean of the non-zero
   ones (1 when every row is zero), so its sign is set by visibility alone; nothing else depends
@@ -30,7 +33,7 @@ from solvers.problem import IsingProblem
 
 __all__ = ["DEFAULT_LAMBDA", "coupling_mass", "visibility_field", "sign_aware_problem"]
 
-DEFAULT_LAMBDA = 1.0
+DEFAULT_LAMBDA = 4.0
 
 
 def coupling_mass(Q) -> np.ndarray:

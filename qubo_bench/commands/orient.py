@@ -24,7 +24,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--baseline", choices=BASELINES, default=None, help="use a baseline orienter instead of an energy")
     parser.add_argument("--solver", default="exhaustive", help="QUBO solver for the energy (default: exhaustive)")
     parser.add_argument("--eps", type=float, default=None, help="softening length relative to the bounding-box diagonal")
-    parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 1)")
+    parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 4)")
     parser.add_argument("--time-limit", type=float, default=None, help="solver time limit in seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed for the solver and the rays (default 0)")
     parser.add_argument(

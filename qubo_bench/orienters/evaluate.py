@@ -1,7 +1,8 @@
 """The acceptance table of issue 7: area-weighted accuracy of every orienter on every family.
 
 Computing only (plain rows of dicts); drawing and formatting belong to ``qubo_bench.report``.
-:func:`evaluate_orienters` makes one tidy row per (family, seed, orienter);
+:func:`evaluate_orienters` makes one tidy row per (family, seed, orienter) on generated instances,
+:func:`corrupted_real_meshes` gives the closed real meshes with a generator's gaps and flips;
 :func:`accuracy_table` aggregates them into mean and worst case per (family, orienter).
 :func:`real_mesh_agreement` runs the orienters on the open real meshes, where there is no truth,
 and says how often each pair agrees. ``python -m qubo_bench.orienters.evaluate`` prints both.
@@ -16,7 +17,10 @@ import numpy as np
 
 from qubo_bench.scoring import accuracy_up_to_flip, face_measures, ground_truth_scores, orientation_accuracy
 
-__all__ = ["DEFAULT_ORIENTERS", "evaluate_orienters", "accuracy_table", "real_mesh_agreement", "SMALL_SIZES"]
+__all__ = [
+    "DEFAULT_ORIENTERS", "SMALL_SIZES", "score_instances", "generated_instances", "corrupted_real_meshes",
+    "evaluate_orienters", "accuracy_table", "real_mesh_agreement",
+]
 
 #: (label, orienter name, parameters): the Dirichlet energy with an exact solver, the sign-aware
 #: energy with the same solver, and the three baselines.
@@ -28,8 +32,14 @@ DEFAULT_ORIENTERS = [
     ("rays", "rays", {}),
 ]
 
-#: Generator parameters that keep every family small enough for exhaustive search (n ≲ 20).
-SMALL_SIZES: dict[str, dict] = {}
+#: Generator parameters that keep every family small enough for exhaustive search (n ≲ 20);
+#: families not listed keep their defaults.
+SMALL_SIZES: dict[str, dict] = {
+    "gaps3d": {"faces": 640},
+    "cracks3d": {"faces": 640},
+    "attachments3d": {"faces": 640},
+    "soup3d": {"faces": 20},
+}
 
 
 def _orient_row(orienter, label, instance, seed) -> dict:
@@ -51,49 +61,78 @@ def _orient_row(orienter, label, instance, seed) -> dict:
     return row
 
 
-def evaluate_orienters(families=None, seeds=(0, 1, 2), orienters=None, family_params=None, progress=None) -> list:
-    """Run every orienter on generated instances with ground truth.
+def score_instances(instances, orienters=None, progress=None) -> list:
+    """Run every orienter on instances with ground truth.
 
     Parameters
     ----------
-    families : list of str, optional
-        Generator families; all of ``qubo_bench.generators.FAMILIES`` by default.
-    seeds : sequence of int
-        Instance seeds; orienter seeds are the same numbers.
+    instances : iterable of (family, seed, Instance)
+        The seed is also the orienters' seed.
     orienters : list of (label, name, params), optional
         :data:`DEFAULT_ORIENTERS` by default.
-    family_params : dict, optional
-        ``{family: {param: value}}`` passed to ``generate``; :data:`SMALL_SIZES` by default.
     progress : callable, optional
         Called with one line of text per instance.
 
     Returns
     -------
     rows : list of dict
-        One per (family, seed, orienter): ``family``, ``seed``, ``orienter``, ``status``,
-        ``error``, ``accuracy``, ``accuracy_up_to_flip``, ``truth_mismatch`` (argmin differs from
-        the truth beyond a global flip), ``wall_time``, ``n_patches``, ``n_faces``,
-        ``proven_optimal``.
+        One per (instance, orienter): ``family``, ``seed``, ``orienter``, ``status``, ``error``,
+        ``accuracy``, ``accuracy_up_to_flip``, ``truth_mismatch`` (differs from the truth beyond
+        a global flip), ``wall_time``, ``n_patches``, ``n_faces``, ``proven_optimal``.
     """
-    from qubo_bench.generators import FAMILIES, generate
     from qubo_bench.orienters import get_orienter
 
-    families = list(FAMILIES) if families is None else list(families)
     orienters = DEFAULT_ORIENTERS if orienters is None else orienters
-    family_params = SMALL_SIZES if family_params is None else family_params
     built = [(label, get_orienter(name, **params)) for label, name, params in orienters]
     rows = []
+    for family, seed, instance in instances:
+        start = time.perf_counter()
+        for label, orienter in built:
+            row = _orient_row(orienter, label, instance, seed)
+            row.pop("_flipped", None)
+            rows.append({"family": family, "seed": seed, "n_faces": instance.n_faces, **row})
+        if progress is not None:
+            progress(f"{family} seed {seed}: {instance.n_faces} faces, {time.perf_counter() - start:.1f}s")
+    return rows
+
+
+def generated_instances(families=None, seeds=(0, 1, 2), family_params=None):
+    """``(family, seed, generate(family, seed, **params))`` for every family and seed.
+
+    ``families`` defaults to all of ``qubo_bench.generators.FAMILIES``, ``family_params``
+    (``{family: {param: value}}``) to :data:`SMALL_SIZES`.
+    """
+    from qubo_bench.generators import FAMILIES, generate
+
+    families = list(FAMILIES) if families is None else list(families)
+    family_params = SMALL_SIZES if family_params is None else family_params
     for family in families:
         for seed in seeds:
-            start = time.perf_counter()
-            instance = generate(family, seed=seed, **family_params.get(family, {}))
-            for label, orienter in built:
-                row = _orient_row(orienter, label, instance, seed)
-                row.pop("_flipped", None)
-                rows.append({"family": family, "seed": seed, "n_faces": instance.n_faces, **row})
-            if progress is not None:
-                progress(f"{family} seed {seed}: {instance.n_faces} faces, {time.perf_counter() - start:.1f}s")
-    return rows
+            yield family, seed, generate(family, seed=seed, **family_params.get(family, {}))
+
+
+def corrupted_real_meshes(seeds=(0, 1, 2), family="gaps3d", names=None, min_faces=100, **params):
+    """The closed real meshes, cut into patches with gaps and random flips by a generator.
+
+    Yields ``(f"{family}:{name}", seed, instance)`` for every installed closed mesh of
+    ``qubo_bench.real_meshes`` (or ``names``) with at least ``min_faces`` faces (a 12-triangle
+    cube loses most of itself to the gaps); ``params`` go to ``generate`` (default 6 patches).
+    """
+    from qubo_bench.generators import generate
+    from qubo_bench.real_meshes import available_real_meshes, load_real_mesh, real_mesh_path
+
+    params = {"patches": 6, **params}
+    names = available_real_meshes(closed=True) if names is None else names
+    for name in names:
+        if load_real_mesh(name, weld=None).n_faces < min_faces:
+            continue
+        for seed in seeds:
+            yield f"{family}:{name}", seed, generate(family, seed=seed, mesh=real_mesh_path(name), **params)
+
+
+def evaluate_orienters(families=None, seeds=(0, 1, 2), orienters=None, family_params=None, progress=None) -> list:
+    """:func:`score_instances` on :func:`generated_instances` (the acceptance table's rows)."""
+    return score_instances(generated_instances(families, seeds, family_params), orienters, progress)
 
 
 def accuracy_table(rows) -> list:
@@ -183,9 +222,13 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description="Issue 7 acceptance table: orienters on every family.")
     parser.add_argument("--families", nargs="*", default=None)
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default 3)")
-    parser.add_argument("--real", action="store_true", help="also compare orienters on the open real meshes")
+    parser.add_argument("--real", action="store_true",
+                        help="also score the closed real meshes (corrupted by gaps3d) and compare orienters on the open ones")
     args = parser.parse_args(argv)
-    rows = evaluate_orienters(args.families, range(args.seeds), progress=lambda t: print(t, file=sys.stderr))
+    progress = lambda text: print(text, file=sys.stderr)  # noqa: E731
+    rows = evaluate_orienters(args.families, range(args.seeds), progress=progress)
+    if args.real:
+        rows += score_instances(corrupted_real_meshes(range(args.seeds)), progress=progress)
     for row in rows:
         if row["status"] != "ok":
             print(f"{row['family']} seed {row['seed']} {row['orienter']}: {row['error']}", file=sys.stderr)
