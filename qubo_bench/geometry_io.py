@@ -9,6 +9,7 @@ warning and counted in ``meta["degenerate_faces_dropped"]``.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 
@@ -79,7 +80,9 @@ def load_geometry(path, *, weld: float | None = None) -> Instance:
     try:
         if fmt == "npz":
             instance = load_instance(path)
-        elif fmt in ("obj", "off", "ply"):
+        elif fmt == "obj":
+            instance = _read_obj(path)
+        elif fmt in ("off", "ply"):
             instance = _instance_from_polygons(*_POLYGON_READERS[fmt](path))
         elif fmt in PATH_FORMATS:
             instance = _read_drawing(path)
@@ -137,9 +140,13 @@ def triangulate_polygons(polygons: list):
     return triangles, source
 
 
-def _read_obj(path: str):
-    """Vertices and polygons of an OBJ file (``v`` and ``f`` records; texture/normal refs ignored)."""
-    vertices, polygons = [], []
+def _read_obj(path: str) -> Instance:
+    """An OBJ file: ``v`` and ``f`` records (texture/normal references ignored).
+
+    A file with ``l`` (line) records and no faces, all of whose vertices have z = 0, is read as 2D
+    polylines, as :func:`write_geometry` writes them.
+    """
+    vertices, polygons, lines = [], [], []
     with open(path, encoding="utf-8", errors="strict") as handle:
         for number, line in enumerate(handle, 1):
             parts = line.split()
@@ -149,11 +156,18 @@ def _read_obj(path: str):
                 if len(parts) < 4:
                     raise InputError(f"line {number}: a vertex needs 3 coordinates")
                 vertices.append([float(x) for x in parts[1:4]])
-            elif parts[0] == "f":
+            elif parts[0] in ("f", "l"):
                 indices = [int(p.split("/")[0]) for p in parts[1:]]
                 # OBJ is 1-based; negative indices count back from the latest vertex.
-                polygons.append([i - 1 if i > 0 else len(vertices) + i for i in indices])
-    return np.array(vertices, np.float64).reshape(-1, 3), polygons
+                record = [i - 1 if i > 0 else len(vertices) + i for i in indices]
+                (polygons if parts[0] == "f" else lines).append(record)
+    vertices = np.array(vertices, np.float64).reshape(-1, 3)
+    if lines and not polygons:
+        if np.any(vertices[:, 2] != 0):
+            raise InputError("OBJ polylines must lie in the plane z = 0 (3D curves are not supported)")
+        segments = [(a, b) for line in lines for a, b in zip(line[:-1], line[1:])]
+        return Instance(vertices[:, :2], np.array(segments, np.int64).reshape(-1, 2))
+    return _instance_from_polygons(vertices, polygons)
 
 
 def _read_off(path: str):
@@ -192,7 +206,7 @@ def _read_ply(path: str):
     return np.asarray(mesh.vertices, np.float64), polygons
 
 
-_POLYGON_READERS = {"obj": _read_obj, "off": _read_off, "ply": _read_ply}
+_POLYGON_READERS = {"off": _read_off, "ply": _read_ply}
 
 
 def _read_trimesh(path: str) -> Instance:
@@ -262,14 +276,14 @@ def drop_degenerate_faces(instance: Instance, *, source: str | None = None) -> I
     Returns
     -------
     Instance
-        ``instance`` itself when nothing is degenerate, else a copy without those faces.
+        A copy without those faces, ``meta["degenerate_faces_dropped"]`` increased by their number.
     """
     mask = degenerate_face_mask(instance.vertices, instance.faces)
     n_dropped = int(np.count_nonzero(mask))
-    meta = instance.meta
-    meta["degenerate_faces_dropped"] = int(meta.get("degenerate_faces_dropped", 0)) + n_dropped
+    previously = int(instance.meta.get("degenerate_faces_dropped", 0))
+    meta = dict(instance.meta, degenerate_faces_dropped=previously + n_dropped)
     if n_dropped == 0:
-        return instance
+        return dataclasses.replace(instance, meta=meta)
     where = f"{source}: " if source else ""
     logger.warning(
         "warning: %sdropped %d degenerate face(s) (repeated vertex or zero %s)",

@@ -170,6 +170,9 @@ def test_2d_obj_export_uses_line_elements(tmp_path):
     write_geometry(instance, tmp_path / "lines.obj")
     lines = (tmp_path / "lines.obj").read_text().splitlines()
     assert lines.count("l 1 2") == 1 and lines.count("l 2 3") == 1
+    again = load_geometry(tmp_path / "lines.obj")
+    assert again.dim == 2 and np.array_equal(again.faces, instance.faces)
+    assert np.array_equal(again.vertices, instance.vertices)
 
 
 def test_write_refuses_mismatched_dimension_and_format(tmp_path):
