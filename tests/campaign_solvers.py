@@ -89,3 +89,19 @@ class DyingSolver(Solver):
     def _solve(self, problem, *, seed, deadline):
         os.write(2, b"dying solver says goodbye\n")
         os._exit(7)
+
+
+from qubo_bench.orienters.base import Orienter  # noqa: E402
+
+
+class TruthOrienter(Orienter):
+    """Reads the ground truth (or its global flip, with ``inverted``): a known score to check."""
+
+    name = "truth"
+
+    def __init__(self, inverted: bool = False):
+        self.inverted = inverted
+
+    def _orient(self, instance, seed):
+        truth = np.asarray(instance.truth_flipped, dtype=bool)
+        return (~truth if self.inverted else truth), {}
