@@ -20,7 +20,7 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument("--apply-truth", action="store_true", help="geometry: put faces in their true orientation first")
     parser.add_argument("--weld", type=float, default=None, help="geometry: merge vertices closer than this × bbox diagonal")
-    parser.add_argument("--format", choices=RESULT_FORMATS, default=None, help="--db: csv (default) or json")
+    parser.add_argument("--format", default=None, metavar="FORMAT", help="--db: csv (default) or json")
 
 
 def run(args) -> int:
@@ -37,6 +37,8 @@ def _export_results(args) -> int:
     if not os.path.isfile(args.db):
         raise InputError(f"{args.db}: no such file")
     fmt = args.format
+    if fmt is not None and fmt not in RESULT_FORMATS:
+        raise InputError(f"unknown --format {fmt!r}; choose one of {', '.join(RESULT_FORMATS)}")
     if fmt is None:
         suffix = os.path.splitext(args.output or "")[1].lower().lstrip(".")
         fmt = suffix if suffix in RESULT_FORMATS else "csv"

@@ -39,8 +39,8 @@ def attachments3d(
     flip_prob: float = 0.5,
     mesh: str | None = None,
 ):
-    """A body cut into ``patches`` with ``gap`` rings of faces deleted along the cuts (holes),
-    with ``open_parts`` tubes and ``closed_parts`` tori attached at random places.
+    """A body with holes (cut into patches with gaps between them), plus small open tubes
+    ("arms") and closed tori ("handles") that penetrate or touch it at random places.
 
     Size knobs: ``faces``, ``patches``, ``open_parts``, ``closed_parts``. Difficulty: ``size``
     (attachment radius relative to the body's bounding-box diagonal), ``depth``, ``gap``,

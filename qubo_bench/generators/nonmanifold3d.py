@@ -25,8 +25,10 @@ def nonmanifold3d(
     fin_height: float = 0.5,
     flip_prob: float = 0.5,
 ):
-    """A closed box of ``walls + 1`` unit cells in a row, split by ``walls`` internal walls, with
-    ``fins`` vertical fins rising from random, disjoint stretches of the top's centre line.
+    """A closed box of unit cells in a row, split by internal walls, with vertical fins rising
+    from random, disjoint stretches of the top's centre line (edges with three faces).
+
+    There are ``walls + 1`` cells and ``fins`` fins.
 
     Size knobs: ``resolution`` (cells per unit; 12·r²·(walls+1)-ish faces), ``walls``.
     Difficulty: ``walls``, ``fins``, ``fin_height``, ``flip_prob``.

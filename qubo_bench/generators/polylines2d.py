@@ -34,8 +34,8 @@ def gaps2d(
     gap: int = 1,
     flip_prob: float = 0.5,
 ):
-    """A closed CCW outline (circle, star or random polygon) of ``segments`` segments cut into
-    ``pieces`` polylines, with ``gap`` segments missing at each cut; random pieces flipped.
+    """A closed outline (circle, star or random polygon) cut into pieces, with a few segments
+    missing at each cut; random pieces flipped.
 
     Size knobs: ``segments``, ``pieces``. Difficulty: ``gap``, ``flip_prob``.
     """
@@ -57,7 +57,7 @@ def torso2d(
     attachment_offset: float = 0.0,
     flip_prob: float = 0.5,
 ):
-    """A torso outline (about 2 high) cut into ``pieces`` with gaps, plus two small open arcs
+    """A torso outline (about 2 high) cut into pieces with gaps, plus two small open arcs
     attached at the shoulder and at the side, as in the paper's failure figure.
 
     Each attachment is a half-ellipse bulging outward whose two endpoints lie on the torso outline
@@ -113,8 +113,8 @@ def random2d(
     gap: int = 1,
     flip_prob: float = 0.5,
 ):
-    """``shapes`` random outlines (circles, stars, random polygons) of random size, each cut into
-    ``pieces`` polylines with gaps, placed apart on a jittered grid; random pieces flipped.
+    """Several random outlines (circles, stars, random polygons) of random size, each cut into
+    pieces with gaps, placed apart on a jittered grid; random pieces flipped.
 
     Size knobs: ``shapes``, ``segments`` (per shape), ``pieces`` (per shape). Difficulty: ``gap``,
     ``flip_prob``.

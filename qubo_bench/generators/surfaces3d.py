@@ -29,8 +29,8 @@ def gaps3d(
     flip_prob: float = 0.5,
     mesh: str | None = None,
 ):
-    """A closed shape cut into ``patches`` regions, with ``gap`` rings of faces deleted along
-    every region border so that the patch boundaries lie apart; random patches flipped.
+    """A closed shape cut into regions, with rings of faces deleted along every region border
+    so that the patch boundaries lie apart (gaps); random patches flipped.
 
     Size knobs: ``faces`` (resolution of the shape), ``patches``. Difficulty: ``gap``, ``flip_prob``.
     """
@@ -53,8 +53,8 @@ def cracks3d(
     flip_prob: float = 0.5,
     mesh: str | None = None,
 ):
-    """A closed shape cut into ``patches`` regions that share no vertex index: their boundaries
-    coincide geometrically (cracks), and random patches are flipped.
+    """A closed shape cut into regions that share no vertex index, so that their boundaries
+    coincide geometrically (cracks); random patches flipped.
 
     Size knobs: ``faces``, ``patches``. Difficulty: ``flip_prob`` (cracks are the easy case for
     the energy: coincident boundaries must cancel).
@@ -75,8 +75,7 @@ def soup3d(
     flip_prob: float = 0.5,
     mesh: str | None = None,
 ):
-    """Every face of a closed shape is its own patch (vertices unshared), each flipped with
-    probability ``flip_prob``.
+    """Every face of a closed shape is its own patch (no shared vertices); random faces flipped.
 
     Size knob: ``faces`` (= number of patches). Difficulty: ``flip_prob``.
     """
