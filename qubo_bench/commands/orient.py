@@ -15,12 +15,14 @@ HELP = "orient the facets of a mesh or polyline (Dirichlet energy, sign-aware en
 
 ENERGIES = ("dirichlet", "dirichlet+rays")
 BASELINES = ("trimesh", "igl", "rays")
+#: Inputs with at least this many faces print each stage as it starts (to stderr).
+LARGE_INPUT_FACES = 20000
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("input", metavar="IN", help="mesh (OBJ, OFF, PLY, STL, ...), SVG/DXF polylines or instance .npz")
     parser.add_argument("-o", "--output", required=True, metavar="OUT", help="output file; the format follows its suffix")
-    parser.add_argument("--energy", choices=ENERGIES, default="dirichlet", help="energy to minimize (default: dirichlet)")
+    parser.add_argument("--energy", choices=ENERGIES, default=None, help="energy to minimize (default: dirichlet)")
     parser.add_argument("--baseline", choices=BASELINES, default=None, help="use a baseline orienter instead of an energy")
     parser.add_argument("--solver", default="exhaustive", help="QUBO solver for the energy (default: exhaustive)")
     parser.add_argument("--eps", type=float, default=None, help="softening length relative to the bounding-box diagonal")
@@ -39,7 +41,10 @@ def _orienter(args):
     from qubo_bench.orienters import get_orienter
 
     if args.baseline is not None:
+        if args.energy is not None:
+            raise InputError("give either --energy or --baseline, not both")
         return get_orienter(args.baseline)
+    args.energy = args.energy or "dirichlet"
     params = {"solver": args.solver, "time_limit": args.time_limit}
     if args.eps is not None:
         params["eps"] = args.eps
@@ -89,19 +94,26 @@ def run(args) -> int:
         weld = 0.0
     work, kept = _welded_for_orienting(instance, weld)
     read_time = time.perf_counter() - start
-    if work.n_faces >= 20000:
-        say(f"... {work.n_faces} faces: extracting patches and assembling; this may take a while")
+    large = work.n_faces >= LARGE_INPUT_FACES
+    if args.baseline is None:
+        from qubo_bench.orienters.energy import orient_by_energy
 
-    result = orienter.orient(work, seed=args.seed)
+        progress = (lambda text: say(f"... {text}")) if large else None
+        oriented, info = orient_by_energy(work, energy=orienter.energy, seed=args.seed, progress=progress,
+                                          **orienter.get_params())
+    else:
+        if large:
+            say(f"... {work.n_faces} faces: running {orienter.name}")
+        result = orienter.orient(work, seed=args.seed)
+        oriented, info = result.flipped, dict(result.info, stage_times={"orient": result.wall_time})
     flipped = np.zeros(instance.n_faces, bool)
-    flipped[kept] = result.flipped
+    flipped[kept] = oriented
 
     start = time.perf_counter()
     write_geometry(instance, args.output, faces_flipped=flipped)
     write_time = time.perf_counter() - start
 
-    info = result.info
-    stages = {"read": read_time, **info.get("stage_times", {"orient": result.wall_time}), "write": write_time}
+    stages = {"read": read_time, **info["stage_times"], "write": write_time}
     n_polygons = instance.n_faces if instance.face_source is None else len(np.unique(instance.face_source))
     shape = f"{n_polygons} polygons, {instance.n_faces} triangles" if n_polygons != instance.n_faces else f"{instance.n_faces} faces"
     say(f"{args.input} -> {args.output}: {shape}, {instance.dim}D")

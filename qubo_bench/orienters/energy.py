@@ -21,7 +21,7 @@ ENERGIES = ("dirichlet", "dirichlet+rays")
 
 def orient_by_energy(
     instance, *, energy="dirichlet", solver="exhaustive", eps=None, method="boundary", lam=DEFAULT_LAMBDA,
-    rays_per_patch=64, time_limit=None, seed=None,
+    rays_per_patch=64, time_limit=None, seed=None, progress=None,
 ):
     """Orient ``instance`` by minimizing an energy over patch signs.
 
@@ -45,6 +45,8 @@ def orient_by_energy(
         Solver time limit in seconds.
     seed : int, optional
         Seed of the solver and of the rays.
+    progress : callable, optional
+        Called with a line of text as each stage starts (for large inputs).
 
     Returns
     -------
@@ -70,6 +72,8 @@ def orient_by_energy(
         stages[stage] = now - clock
         clock = now
 
+    note = progress if progress is not None else (lambda text: None)
+    note(f"extracting patches of {instance.n_faces} faces and assembling Q ({method} method)")
     kwargs = {"method": method} if eps is None else {"method": method, "eps": eps}
     model = assemble_instance(instance, **kwargs)
     patches, problem = model.patches, model.problem
@@ -79,6 +83,7 @@ def orient_by_energy(
     if energy == "dirichlet+rays":
         from qubo_bench.orienters.ray_visibility import visibility_votes
 
+        note(f"casting {2 * rays_per_patch * patches.n_patches} rays")
         votes, _ = visibility_votes(
             instance.vertices, patches.oriented_faces, patches.face_patch, patches.n_patches,
             rays_per_patch=rays_per_patch, seed=seed,
@@ -86,6 +91,7 @@ def orient_by_energy(
         problem = sign_aware_problem(problem, votes, lam)
         lap("rays")
     qubo_solver = make_solver(solver)
+    note(f"solving {patches.n_patches} patches with {solver}")
     result = run_solver(qubo_solver, problem, time_limit=time_limit, seed=seed)
     lap("solve")
     if result.status not in ("ok", "timeout"):

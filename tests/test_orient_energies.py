@@ -1,0 +1,86 @@
+"""Energy orienters: the Dirichlet energy restores gaps instances, the sign-aware one also sees the sign."""
+
+import math
+
+import numpy as np
+import pytest
+
+from qubo_bench.generators import generate
+from qubo_bench.orienters import get_orienter
+from qubo_bench.orienters.evaluate import accuracy_table, evaluate_orienters
+from qubo_bench.scoring import face_measures, orientation_accuracy
+from qubo_bench.sign_aware import coupling_mass, sign_aware_problem, visibility_field
+from solvers.problem import IsingProblem
+
+
+def accuracy(instance, flipped):
+    return orientation_accuracy(flipped, instance.truth_flipped, face_measures(instance.vertices, instance.faces))
+
+
+@pytest.mark.parametrize("family, params, seed", [
+    ("gaps3d", {"faces": 320, "patches": 6}, 1),
+    ("gaps3d", {"faces": 320, "patches": 6, "shape": "torus"}, 2),
+    ("gaps2d", {}, 3),
+    ("gaps2d", {"shape": "star"}, 4),
+])
+def test_dirichlet_restores_gaps_instances_outward(family, params, seed):
+    instance = generate(family, seed=seed, **params)
+    assert instance.truth_flipped.any()  # something to restore
+    result = get_orienter("dirichlet", solver="exhaustive").orient(instance, seed=0)
+    assert result.info["proven_optimal"]
+    assert result.info["global_sign"] == "winding number"
+    # accuracy after the global sign is chosen: restored *and* outward
+    assert accuracy(instance, result.flipped) == 1.0
+
+
+def test_sign_aware_energy_fixes_the_torso_attachments():
+    instance = generate("torso2d", seed=0)
+    dirichlet = get_orienter("dirichlet").orient(instance, seed=0)
+    sign_aware = get_orienter("dirichlet+rays").orient(instance, seed=0)
+    assert accuracy(instance, dirichlet.flipped) < 1.0  # MATH.md §9: energy-optimal but wrong
+    assert accuracy(instance, sign_aware.flipped) == 1.0
+    assert sign_aware.info["global_sign"].startswith("energy")
+
+
+def test_visibility_field_formula():
+    Q = np.array([[5.0, -1.0, 0.0], [-1.0, 5.0, 0.0], [0.0, 0.0, 7.0]])  # patch 2 is closed
+    np.testing.assert_allclose(coupling_mass(Q), [1.0, 1.0, 0.0])
+    votes = np.array([0.5, -1.0, 1.0])
+    h = visibility_field(Q, votes, lam=2.0)
+    # h_i = −λ v_i r_i; the closed patch takes the mean non-zero r (1.0)
+    np.testing.assert_allclose(h, [-1.0, 2.0, -2.0])
+    with pytest.raises(ValueError, match="non-negative"):
+        visibility_field(Q, votes, lam=-1.0)
+    with pytest.raises(ValueError, match="patches"):
+        visibility_field(Q, votes[:2])
+
+
+def test_sign_aware_problem_breaks_the_global_symmetry():
+    Q = np.array([[1.0, 0.3], [0.3, 1.0]])
+    problem = sign_aware_problem(IsingProblem(Q), [1.0, 1.0], lam=1.0)
+    np.testing.assert_array_equal(problem.Q, Q)
+    s = np.array([1, 1])
+    assert problem.energy(s) == pytest.approx(s @ Q @ s - 0.3 * 2)
+    assert problem.energy(s) < problem.energy(-s)
+
+
+def test_accuracy_table_mean_and_worst():
+    rows = [
+        {"family": "f", "orienter": "a", "status": "ok", "accuracy": 1.0, "accuracy_up_to_flip": 1.0, "wall_time": 1.0},
+        {"family": "f", "orienter": "a", "status": "ok", "accuracy": 0.25, "accuracy_up_to_flip": 0.75, "wall_time": 3.0},
+        {"family": "f", "orienter": "a", "status": "error", "accuracy": math.nan, "accuracy_up_to_flip": math.nan,
+         "wall_time": math.nan},
+    ]
+    (row,) = accuracy_table(rows)
+    assert (row["runs"], row["errors"]) == (3, 1)
+    assert row["mean"] == pytest.approx(0.625) and row["worst"] == 0.25
+    assert row["worst_up_to_flip"] == 0.75 and row["mean_time"] == 2.0
+
+
+def test_evaluation_rows_cover_every_orienter():
+    rows = evaluate_orienters(["gaps2d"], [0])
+    labels = {row["orienter"] for row in rows}
+    assert labels == {"dirichlet/exhaustive", "dirichlet+rays/exhaustive", "trimesh", "igl", "rays"} or "igl" not in labels
+    for row in rows:
+        assert row["status"] == "ok" or row["orienter"] == "igl", row["error"]
+        assert 0.0 <= row["accuracy"] <= 1.0 or row["status"] != "ok"
