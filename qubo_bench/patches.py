@@ -234,7 +234,6 @@ def _trace_loops(edges: np.ndarray, edge_patch: np.ndarray, n_patches: int):
     while np.any(nxt[nxt] != nxt):
         steps_to_last += steps_to_last[nxt]
         nxt = nxt[nxt]
-    steps_to_last += steps_to_last[nxt]
     # Order cycles by (patch, root), edges within a cycle from its root onwards.
     cycle_order = np.lexsort((root, edge_patch[root]))
     cycle_rank = np.empty(n_cycles, np.int64)
