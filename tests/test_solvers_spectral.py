@@ -1,0 +1,61 @@
+"""Spectral rounding: exact on planted problems, randomized rounding, polish reported separately."""
+
+import numpy as np
+import pytest
+
+from qubo_bench.testing import brute_force, random_problem
+from solvers.problem import IsingProblem
+from solvers.spectral import SpectralSolver, greedy_descent
+
+
+def _planted(n, seed, field=0.0):
+    rng = np.random.default_rng(seed)
+    u = rng.choice([-1.0, 1.0], size=n)
+    Q = -np.outer(u, u)  # lowest eigenvector of offdiag(Q) is u: the ground state
+    return IsingProblem(Q, -field * u), u
+
+
+@pytest.mark.parametrize("field", [0.0, 0.5])
+def test_planted_ground_state_is_found(field):
+    problem, u = _planted(20, seed=1, field=field)
+    result = SpectralSolver().solve(problem, seed=0)
+    assert np.array_equal(result.spins, u) or (field == 0.0 and np.array_equal(result.spins, -u))
+    if field == 0.0:
+        assert result.lower_bound <= result.energy + 1e-9
+
+
+def test_polish_is_reported_separately_and_never_worse():
+    problem = random_problem(30, seed=2)
+    plain = SpectralSolver().solve(problem, seed=0)
+    polished = SpectralSolver(polish=True).solve(problem, seed=0)
+    info = polished.info
+    assert info["energy_before_polish"] == pytest.approx(plain.energy)
+    assert info["energy_after_polish"] == pytest.approx(polished.energy)
+    assert polished.energy <= plain.energy + 1e-12 and info["polish_flips"] >= 0
+    assert np.all(problem.flip_energy_changes(polished.spins) >= -1e-9)  # a one-flip local minimum
+
+
+def test_randomized_rounding_uses_more_vectors():
+    problem = random_problem(12, seed=3)
+    single = SpectralSolver().solve(problem, seed=0)
+    multi = SpectralSolver(num_vectors=4, num_samples=200).solve(problem, seed=0)
+    assert multi.info["roundings"] == 201 and len(multi.info["eigenvalues"]) == 4
+    assert multi.energy <= single.energy + 1e-12
+    assert multi.energy >= brute_force(problem)[0] - 1e-9
+
+
+def test_greedy_descent_reaches_a_local_minimum():
+    problem = random_problem(25, seed=4)
+    start = np.ones(25, np.int8)
+    spins, flips = greedy_descent(problem, start)
+    assert flips > 0 and problem.energy(spins) < problem.energy(start)
+    assert np.all(problem.flip_energy_changes(spins) >= -1e-9)
+
+
+def test_flip_energy_changes_match_energies():
+    problem = random_problem(6, seed=5)
+    s = np.array([1, -1, -1, 1, 1, -1])
+    for k, delta in enumerate(problem.flip_energy_changes(s)):
+        flipped = s.copy()
+        flipped[k] *= -1
+        assert delta == pytest.approx(problem.energy(flipped) - problem.energy(s))
