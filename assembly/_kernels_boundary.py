@@ -115,17 +115,27 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
                   stack_lo, stack_hi, stack_depth):
     """Softened Neumann integral ∫∫ dl·dl′/sqrt(r² + ε²) of segments k and l (MATH.md §3, §5).
 
-    The shorter segment is the outer one (Gauss–Legendre, bisected adaptively until the softened
-    distance to the other is ≥ eta × sub-length); the inner integral is closed form. Near
-    parallel pairs use the closed form of ``_parallel_pair``.
+    The shorter segment is the outer one. Its parameter interval is bisected until the softened
+    distance to the other segment is ≥ eta × sub-length; each accepted sub-interval then gets the
+    fewest Gauss–Legendre points whose error bound ρ^(−2n) (ρ of the Bernstein ellipse reaching
+    the nearest singularity) is no worse than that of the full ``order``-point rule at the
+    acceptance limit. Far pairs thus take 2–4 points, near ones ``order``. The inner integral is
+    closed form; near parallel pairs use the closed form of ``_parallel_pair``.
+
+    Parameters
+    ----------
+    nodes, weights : (order, order) float64
+        Row n − 1 holds the n-point Gauss–Legendre rule on [0, 1] in its first n entries.
 
     Returns
     -------
     value : float
     shared : float
         Signed coincident length (only parallel pairs can have one).
-    n_evaluations : int
+    n_intervals : int
         Outer sub-intervals evaluated (closed-form pairs count one).
+    n_points : int
+        Inner closed-form integrals evaluated.
     """
     if lengths[l] < lengths[k]:
         k, l = l, k
@@ -137,7 +147,7 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
     lb = lengths[l]
     dot = da[0] * db[0] + da[1] * db[1] + da[2] * db[2]
     if dot == 0.0:  # dl·dl′ vanishes identically
-        return 0.0, 0.0, 0
+        return 0.0, 0.0, 0, 0
     lb2 = lb * lb
     crx = da[1] * db[2] - da[2] * db[1]
     cry = da[2] * db[0] - da[0] * db[2]
@@ -147,9 +157,13 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
                                       c[0], c[1], c[2], db[0], db[1], db[2], lb2) - 0.5 * la
         if gap <= 0.0 or gap * gap + eps2 < (eta * la) ** 2:
             value, shared = _parallel_pair(a, da, la, c, db, eps2, tol2)
-            return value, shared, 1
+            return value, shared, 1, 0
+    order = nodes.shape[0]
+    rho_limit = 2.0 * eta + math.sqrt(4.0 * eta * eta + 1.0)
+    budget = order * math.log(rho_limit)
     total = 0.0
-    n_evaluations = 0
+    n_intervals = 0
+    n_points = 0
     top = 0
     stack_lo[0] = 0.0
     stack_hi[0] = 1.0
@@ -174,14 +188,21 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
             stack_hi[top] = um
             stack_depth[top] = depth + 1
             continue
+        # singularity 2·sqrt(gap² + ε²)/sub-length half-lengths off the interval: ellipse ρ
+        delta = 2.0 * math.sqrt(gap * gap + eps2) / sub_length
+        rho = delta + math.sqrt(delta * delta + 1.0)
+        n = order
+        if rho > rho_limit:
+            n = min(order, int(math.ceil(budget / math.log(rho))))
         partial = 0.0
-        for g in range(nodes.shape[0]):
-            u = u0 + (u1 - u0) * nodes[g]
-            partial += weights[g] * _line_integral(a[0] + u * da[0], a[1] + u * da[1], a[2] + u * da[2],
-                                                   c[0], c[1], c[2], db[0], db[1], db[2], lb, eps2)
+        for g in range(n):
+            u = u0 + (u1 - u0) * nodes[n - 1, g]
+            partial += weights[n - 1, g] * _line_integral(a[0] + u * da[0], a[1] + u * da[1], a[2] + u * da[2],
+                                                          c[0], c[1], c[2], db[0], db[1], db[2], lb, eps2)
         total += (u1 - u0) * partial
-        n_evaluations += 1
-    return dot * total, 0.0, n_evaluations
+        n_intervals += 1
+        n_points += n
+    return dot * total, 0.0, n_intervals, n_points
 
 
 @njit(parallel=True, cache=True)
@@ -194,6 +215,8 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
     starts, vectors : (m, 3) float64
         Segment k is starts[k] + u·vectors[k], u ∈ [0, 1]; segments sorted by patch.
     lengths : (m,) float64, all > 0
+    nodes, weights : (order, order) float64
+        Gauss–Legendre rules of 1..order points (see ``_segment_pair``).
     segment_patch : (m,) int64, non-decreasing
     item_first, item_stop : (T,) int64
         Item t covers segments item_first[t] ≤ k < item_stop[t], all of one patch.
@@ -204,23 +227,25 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
         Σ of softened Neumann integrals (without the 1/4π).
     shared : (T, n_patches) float64
         Σ of signed coincident lengths.
-    n_evaluations : (T,) int64
-        Outer quadrature sub-intervals evaluated.
+    n_intervals, n_points : (T,) int64
+        Outer sub-intervals and inner closed-form integrals evaluated.
     """
     n_items = item_first.shape[0]
     m = starts.shape[0]
     neumann = np.zeros((n_items, n_patches))
     shared = np.zeros((n_items, n_patches))
-    n_evaluations = np.zeros(n_items, dtype=np.int64)
+    n_intervals = np.zeros(n_items, dtype=np.int64)
+    n_points = np.zeros(n_items, dtype=np.int64)
     for item in prange(n_items):
         stack_lo = np.empty(max_depth + 2)
         stack_hi = np.empty(max_depth + 2)
         stack_depth = np.empty(max_depth + 2, dtype=np.int64)
-        count = 0
+        intervals = 0
+        points = 0
         for k in range(item_first[item], item_stop[item]):
             patch_k = segment_patch[k]
             for l in range(k, m):
-                value, overlap, n = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes,
+                value, overlap, n_sub, n_pts = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes,
                                                   weights, eta, max_depth, stack_lo, stack_hi, stack_depth)
                 patch_l = segment_patch[l]
                 if l != k and patch_l == patch_k:
@@ -228,9 +253,11 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
                     overlap *= 2.0
                 neumann[item, patch_l] += value
                 shared[item, patch_l] += overlap
-                count += n
-        n_evaluations[item] = count
-    return neumann, shared, n_evaluations
+                intervals += n_sub
+                points += n_pts
+        n_intervals[item] = intervals
+        n_points[item] = points
+    return neumann, shared, n_intervals, n_points
 
 
 @njit(parallel=True, cache=True)

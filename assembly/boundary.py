@@ -30,7 +30,7 @@ from assembly.constants import (
     DEFAULT_EPS_REL,
     MAX_SUBDIVISION_DEPTH,
 )
-from assembly.quadrature_rules import gauss_legendre
+from assembly.quadrature_rules import gauss_legendre_table
 
 __all__ = ["EnergyMatrix", "boundary_matrix_3d", "boundary_matrix_2d", "absolute_eps"]
 
@@ -91,8 +91,9 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     eps : float
         ε relative to the bounding-box diagonal of ``vertices``; > 0.
     order : int
-        Gauss–Legendre points per outer sub-interval (``BOUNDARY_ORDER_RANGE``). The adaptive
-        subdivision is tuned for the default 8 (about 1e-10 relative per segment pair).
+        Gauss–Legendre points on an outer sub-interval at the subdivision limit
+        (``BOUNDARY_ORDER_RANGE``); farther sub-intervals take fewer points for the same error
+        bound, ~4.2^(−2·order): about 1e-10 per segment pair for the default 8.
 
     Returns
     -------
@@ -120,14 +121,14 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     lengths = np.ascontiguousarray(lengths[keep][order_by_patch])
     segment_patch = np.ascontiguousarray(edge_patch[keep][order_by_patch])
     item_first, item_stop, item_patch = work_items(segment_patch, n_patches)
-    nodes, weights = gauss_legendre(order)
+    nodes, weights = gauss_legendre_table(order)
     tol = COINCIDENCE_TOL_REL * diagonal
     clock.lap("preprocessing")
 
     with dynamic_schedule():
-        neumann, shared, n_evaluations = _boundary_items_3d(
+        neumann, shared, n_intervals, n_points = _boundary_items_3d(
             starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches, eps_abs**2,
-            tol**2, np.asarray(nodes), np.asarray(weights), ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
+            tol**2, nodes, weights, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
         )
     clock.lap("kernel")
 
@@ -141,7 +142,8 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
         "n_pieces": m,
         "n_skipped_zero_length": int(np.count_nonzero(~keep)),
         "n_pairs": m * (m + 1) // 2,
-        "n_evaluations": int(n_evaluations.sum()),
+        "n_evaluations": int(n_intervals.sum()),
+        "n_line_integrals": int(n_points.sum()),
         "gauss_points": order,
         "diagonal": diagonal,
     }

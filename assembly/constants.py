@@ -1,12 +1,14 @@
 """Tolerances and defaults of the assembly, kept in one place (MATH.md §5 for ε)."""
 
 #: Default regularization length ε, relative to the bounding-box diagonal of the geometry.
-#: Boundaries are treated as wires of radius ~ε: 1e-3 of the diagonal is far below the edge
-#: length of any mesh we assemble densely (an icosphere of 10⁵ faces has edges ~ 4e-3 of its
-#: diagonal), so distinct boundaries are not blurred together, while ln(1/ε) ≈ 6.9 keeps the
-#: coincident-boundary terms dominant (the lexicographic order of MATH.md §5) without making Q
-#: badly scaled. Separated patch pairs change only by O((ε/distance)²).
-DEFAULT_EPS_REL = 1e-3
+#: Boundaries become wires of radius ~ε (MATH.md §5). 1e-4 of the diagonal is far below the
+#: edge length of the meshes we assemble densely (an icosphere of 10⁵ faces has edges of about
+#: 4e-3 of its diagonal), so two separated boundaries one edge apart interact as in the paper's
+#: unregularized energy to within (ε/distance)² ≲ 1e-3, and boundaries count as coincident only
+#: when they truly are. ln(1/ε) ≈ 9.2 makes coincident boundaries dominate (the lexicographic
+#: order of MATH.md §5) while Q stays well scaled, and the adaptive quadrature needs only
+#: ~log2(length/ε) extra bisections next to touching segments.
+DEFAULT_EPS_REL = 1e-4
 
 #: Two boundary pieces (3D segments, 2D endpoints) closer than this, relative to the
 #: bounding-box diagonal, count as geometrically coincident for Λ (MATH.md §5).
@@ -17,8 +19,9 @@ PARALLEL_SINE = 1e-10
 
 #: Adaptive outer quadrature: a sub-interval of length ℓ is accepted once the softened distance
 #: sqrt(D² + ε²) to the other segment is at least ADAPTIVE_ETA · ℓ. The nearest singularity of
-#: the integrand then lies 2·ADAPTIVE_ETA half-lengths off the real axis, so an n-point
-#: Gauss–Legendre rule errs by about (4.2)^(−2n): ~1e-10 for the default n = 8.
+#: the integrand then lies at least 2·ADAPTIVE_ETA half-lengths off the real axis, so an n-point
+#: Gauss–Legendre rule errs by about ρ^(−2n) with ρ = 2η + sqrt(4η² + 1) ≈ 4.24: ~1e-10 for the
+#: default n = 8. Farther sub-intervals get fewer points for the same bound.
 ADAPTIVE_ETA = 1.0
 
 #: Bisection depth cap of the adaptive outer quadrature (reached only for ε ≲ 1e-15 · length).

@@ -14,7 +14,7 @@ import numpy as np
 from assembly._validate import integer_in_range
 from assembly.constants import QUADRATURE_ORDER_RANGE
 
-__all__ = ["gauss_legendre", "segment_rule", "triangle_rule", "TRIANGLE_RULES", "DUNAVANT_DEGREES"]
+__all__ = ["gauss_legendre", "gauss_legendre_table", "segment_rule", "triangle_rule", "TRIANGLE_RULES", "DUNAVANT_DEGREES"]
 
 #: Triangle rule families: "dunavant" (tabled, fewest points, degree ≤ 6), "gauss" (collapsed
 #: Gauss–Legendre product, any degree), "auto" (Dunavant where tabled, else Gauss).
@@ -58,6 +58,24 @@ def gauss_legendre(n_points: int):
         raise ValueError(f"a Gauss–Legendre rule needs at least 1 point, got {n_points}")
     x, w = np.polynomial.legendre.leggauss(int(n_points))
     nodes, weights = 0.5 * (x + 1.0), 0.5 * w
+    nodes.setflags(write=False)
+    weights.setflags(write=False)
+    return nodes, weights
+
+
+@lru_cache(maxsize=None)
+def gauss_legendre_table(max_points: int):
+    """Gauss–Legendre rules of 1..max_points points on [0, 1], padded into square tables.
+
+    Returns
+    -------
+    nodes, weights : (max_points, max_points) float64
+        Row n − 1 holds the n-point rule in its first n entries (zeros after).
+    """
+    nodes = np.zeros((max_points, max_points))
+    weights = np.zeros((max_points, max_points))
+    for n in range(1, max_points + 1):
+        nodes[n - 1, :n], weights[n - 1, :n] = gauss_legendre(n)
     nodes.setflags(write=False)
     weights.setflags(write=False)
     return nodes, weights

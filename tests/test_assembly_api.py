@@ -133,11 +133,11 @@ def test_cli_writes_every_format(tmp_path, capsys):
     source = tmp_path / "gaps.npz"
     save_instance(Instance(vertices, faces, meta={"family": "test"}), source)
     out = tmp_path / "energy.npz"
-    assert cli_main(["assemble", str(source), "-o", str(out), "--eps", "1e-3"]) == 0
+    assert cli_main(["assemble", str(source), "-o", str(out), "--eps", "2e-4"]) == 0
     problem = formats.read_energy_npz(out)
     with np.load(out, allow_pickle=False) as data:
         assert {"Q", "h", "offset", "Lambda", "face_patch", "patch_flip", "eps", "eps_rel", "method", "meta"} <= set(data.files)
-        assert str(data["method"]) == "boundary" and float(data["eps_rel"]) == 1e-3
+        assert str(data["method"]) == "boundary" and float(data["eps_rel"]) == 2e-4
         assert data["face_patch"].shape == (len(faces),) and data["patch_flip"].dtype == bool
         meta = json.loads(str(data["meta"]))
         assert meta["n_patches"] == problem.n and meta["instance_meta"]["family"] == "test"
@@ -146,7 +146,7 @@ def test_cli_writes_every_format(tmp_path, capsys):
     readers = {"bqm": formats.read_bqm, "orlib": formats.read_orlib, "mqlib": formats.read_mqlib}
     for name, reader in readers.items():
         path = tmp_path / f"energy.{name}"
-        assert cli_main(["assemble", str(source), "-o", str(path), "--format", name, "--quiet"]) == 0
+        assert cli_main(["assemble", str(source), "-o", str(path), "--format", name, "--eps", "2e-4", "--quiet"]) == 0
         shift = reader(path).energies(spins) - energies
         # QUBO text files cannot store the constant (solvers.formats); BQM files keep it
         assert np.ptp(shift) < 1e-9 and (name != "bqm" or abs(shift[0]) < 1e-9)

@@ -20,7 +20,7 @@ from assembly import (
 from assembly._kernels_boundary import _line_integral, _segment_pair
 from assembly._kernels_quadrature import _solid_angle_gradient
 from assembly.constants import ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH
-from assembly.quadrature_rules import gauss_legendre
+from assembly.quadrature_rules import gauss_legendre_table
 from assembly_cases import random_fan_patches, random_polylines
 
 
@@ -48,10 +48,10 @@ def _pair(a, da, c, db, eps):
     starts = np.array([a, c], float)
     vectors = np.array([da, db], float)
     lengths = np.linalg.norm(vectors, axis=1)
-    nodes, weights = gauss_legendre(8)
+    nodes, weights = gauss_legendre_table(8)
     stack = np.empty(MAX_SUBDIVISION_DEPTH + 2)
     depth = np.empty(MAX_SUBDIVISION_DEPTH + 2, np.int64)
-    value, _, _ = _segment_pair(0, 1, starts, vectors, lengths, eps**2, 1e-20, np.asarray(nodes), np.asarray(weights),
+    value, _, _, _ = _segment_pair(0, 1, starts, vectors, lengths, eps**2, 1e-20, np.asarray(nodes), np.asarray(weights),
                                 ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH, stack, stack.copy(), depth)
     return value
 
