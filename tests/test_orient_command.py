@@ -132,3 +132,22 @@ def test_too_many_patches_suggests_another_solver(tmp_path, capsys):
     save_instance(Instance(triangles.reshape(-1, 3), np.arange(135).reshape(45, 3)), source)
     line = one_error_line(capsys, ["orient", str(source), "-o", str(tmp_path / "o.obj"), "--solver", "exhaustive"])
     assert "45 patches" in line and "--solver" in line
+
+
+def test_large_inputs_show_progress(tmp_path, capsys, monkeypatch):
+    from qubo_bench.commands import orient as orient_command
+
+    monkeypatch.setattr(orient_command, "LARGE_INPUT_FACES", 1)
+    source = tmp_path / "cube.obj"
+    write_text_mesh(source, CUBE_VERTICES, scrambled_cube_polygons())
+    assert main(["orient", str(source), "-o", str(tmp_path / "o.obj"), "--energy", "dirichlet+rays"]) == 0
+    progress = capsys.readouterr().err.splitlines()
+    assert [line.split()[1] for line in progress] == ["extracting", "casting", "solving"]
+
+
+def test_energy_and_baseline_are_exclusive(tmp_path, capsys):
+    source = tmp_path / "cube.obj"
+    write_text_mesh(source, CUBE_VERTICES, CUBE_QUADS)
+    line = one_error_line(capsys, ["orient", str(source), "-o", str(tmp_path / "o.obj"), "--energy", "dirichlet",
+                                   "--baseline", "igl"])
+    assert "not both" in line
