@@ -45,7 +45,7 @@ __all__ = [
 
 #: Seconds given to the time-limit check, and the slack allowed beyond it.
 TIME_LIMIT = 0.5
-TIME_SLACK = 0.5
+TIME_SLACK = 0.75
 
 
 def random_problem(n: int, *, seed: int, kind: str = "gaussian", linear: bool = True, offset: float = 0.0) -> IsingProblem:

@@ -1,0 +1,224 @@
+"""Solver benchmarks and validation (issue 4): run ``python benchmarks/bench_solvers.py [SECTION ...]``.
+
+Sections (all by default):
+
+- ``exhaustive``: against ``dimod.ExactSolver`` on the same problems at n = 16, 20, 22 (one run
+  each for ExactSolver, median of several for ours), then the largest n solved within 60 s.
+- ``cpsat``: time to prove optimality on bqp50.1–10 (checked against the best-known values) and
+  on dense random Ising problems of n = 30, 40, 50.
+- ``neal``: success probability per read and TTS99 on bqp50 and bqp100 (reaching the best-known
+  value counts as success).
+- ``overhead``: harness over a bare ``solver.solve`` call, n = 1000 dense.
+
+OR-Library data is read from ``--orlib`` (default ``../shared/data/orlib-bqp``, maximisation
+convention; see its README). Every solver is warmed up before timing. The machine load
+(``os.getloadavg``) is printed with each section because other jobs may share the cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from qubo_bench.scoring import time_to_solution  # noqa: E402
+from qubo_bench.testing import random_problem  # noqa: E402
+from solvers.cpsat import CPSATSolver  # noqa: E402
+from solvers.exhaustive import ExhaustiveSolver  # noqa: E402
+from solvers.formats import problem_to_bqm, read_orlib  # noqa: E402
+from solvers.harness import run  # noqa: E402
+from solvers.neal import NealSolver  # noqa: E402
+from solvers.spectral import SpectralSolver  # noqa: E402
+
+RESULTS: dict = {}
+
+
+def load() -> str:
+    one, five, _ = os.getloadavg()
+    return f"load average {one:.2f} (1 min), {five:.2f} (5 min) on {os.cpu_count()} cores"
+
+
+def header(title: str) -> None:
+    print(f"\n== {title} ({load()})", flush=True)
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def best_known(orlib: Path) -> dict:
+    with open(orlib / "bqp_best_known_orlib_max.csv") as stream:
+        return {row["instance"]: float(row["best_known_max"]) for row in csv.DictReader(stream)}
+
+
+# --------------------------------------------------------------------------- exhaustive
+
+
+def bench_exhaustive(args) -> None:
+    import dimod
+
+    header("exhaustive vs dimod.ExactSolver (dense Gaussian couplings with fields; no symmetry shortcut)")
+    solver = ExhaustiveSolver()
+    solver.warm_up()
+    rows = []
+    for n in (16, 20, 22):
+        problem = random_problem(n, seed=n)
+        bqm = problem_to_bqm(problem)
+        start = time.perf_counter()
+        sampleset = dimod.ExactSolver().sample(bqm)
+        exact_time = time.perf_counter() - start
+        exact_energy = float(sampleset.record.energy.min())
+        del sampleset
+        ours = median_time(lambda: solver.solve(problem, seed=0), repeats=5)
+        energy = solver.solve(problem, seed=0).energy
+        assert abs(energy - exact_energy) <= 1e-9 * max(1.0, abs(exact_energy)), (energy, exact_energy)
+        rows.append({"n": n, "exact_solver_s": exact_time, "exhaustive_s": ours, "speedup": exact_time / ours})
+        print(f"n = {n:2d}: dimod.ExactSolver {exact_time:8.3f} s (one run), exhaustive {ours:8.4f} s "
+              f"(median of 5)  speedup {exact_time / ours:7.1f}x  same minimum {energy:.6f}", flush=True)
+    RESULTS["exhaustive_vs_exact"] = rows
+
+    header(f"exhaustive: largest n within {args.exhaustive_budget:.0f} s (h = 0: one spin fixed by symmetry)")
+    largest, rows = None, []
+    for n in range(args.exhaustive_start, 41):
+        problem = random_problem(n, seed=1000 + n, linear=False)
+        result = ExhaustiveSolver(max_n=40).solve(problem, time_limit=args.exhaustive_budget, seed=0)
+        done = result.status == "ok"
+        steps = 2 ** (n - 1)
+        rate = steps * result.info["blocks_done"] / result.info["blocks"] / result.wall_time
+        rows.append({"n": n, "wall_time": result.wall_time, "status": result.status, "flips_per_s": rate})
+        print(f"n = {n}: {result.wall_time:7.2f} s  {result.status:7s}  {rate / 1e6:7.0f} M flips/s "
+              f"degeneracy {result.info['degeneracy']}", flush=True)
+        if not done:
+            break
+        largest = n
+        if result.wall_time * 2.2 > args.exhaustive_budget * 1.5:  # the next n would certainly not fit
+            break
+    print(f"largest n solved within {args.exhaustive_budget:.0f} s: {largest}")
+    RESULTS["exhaustive_largest_n"] = {"largest_n": largest, "runs": rows}
+
+
+# --------------------------------------------------------------------------- cpsat
+
+
+def bench_cpsat(args) -> None:
+    known = best_known(args.orlib)
+    for workers in args.cpsat_workers:
+        header(f"cpsat: time to prove optimality, num_workers = {workers}")
+        solver = CPSATSolver(num_workers=workers)
+        solver.warm_up()
+        rows = []
+        for index in range(1, 11):
+            problem = read_orlib(args.orlib / "bqp50.txt", index=index)
+            result = run(solver, problem, time_limit=args.cpsat_limit, seed=0)
+            target = -known[problem.name]
+            ok = result.proven_optimal and result.energy == target
+            rows.append({"instance": problem.name, "wall_time": result.wall_time, "proven": result.proven_optimal,
+                         "energy": result.energy, "best_known_min": target, "valid": ok})
+            print(f"{problem.name:10s} {result.wall_time:8.2f} s  proven {result.proven_optimal!s:5s}  "
+                  f"energy {result.energy:9.1f}  best known {target:9.1f}  {'PASS' if ok else 'FAIL'}", flush=True)
+        times = [r["wall_time"] for r in rows]
+        print(f"bqp50: {sum(r['valid'] for r in rows)}/10 proven at the best-known optimum; "
+              f"median {statistics.median(times):.2f} s, max {max(times):.2f} s")
+        dense = []
+        for n in (30, 40, 50):
+            problem = random_problem(n, seed=2000 + n, linear=False)
+            result = run(solver, problem, time_limit=args.cpsat_limit, seed=0)
+            dense.append({"n": n, "wall_time": result.wall_time, "proven": result.proven_optimal,
+                          "gap": result.gap, "rounding_error_bound": result.info.get("rounding_error_bound")})
+            print(f"dense Gaussian n = {n}: {result.wall_time:8.2f} s  status {result.status}  proven "
+                  f"{result.proven_optimal}  gap {result.gap}  (rounding bound δ = "
+                  f"{result.info.get('rounding_error_bound'):.2e})", flush=True)
+        RESULTS[f"cpsat_workers_{workers}"] = {"bqp50": rows, "dense": dense}
+
+
+# --------------------------------------------------------------------------- neal
+
+
+def bench_neal(args) -> None:
+    known = best_known(args.orlib)
+    solver = NealSolver(num_reads=args.neal_reads, num_sweeps=args.neal_sweeps)
+    solver.warm_up()
+    run(solver, read_orlib(args.orlib / "bqp50.txt", index=1), seed=0)  # warm neal itself
+    for family in ("bqp50", "bqp100"):
+        header(f"neal on {family}: num_reads = {args.neal_reads}, num_sweeps = {args.neal_sweeps}")
+        rows = []
+        for index in range(1, 11):
+            problem = read_orlib(args.orlib / f"{family}.txt", index=index)
+            result = run(solver, problem, seed=index)
+            energies = np.array(result.info["read_energies"])
+            target = -known[problem.name]
+            p = float(np.mean(energies <= target + 1e-9))
+            per_read = result.wall_time / len(energies)
+            tts = time_to_solution(per_read, p)
+            rows.append({"instance": problem.name, "p_success": p, "time_per_read": per_read, "tts99": tts,
+                         "reached": bool(energies.min() <= target + 1e-9)})
+            print(f"{problem.name:11s} p = {p:6.3f}  {per_read * 1e3:7.3f} ms/read  TTS99 = {tts * 1e3:9.3f} ms  "
+                  f"{'reached' if rows[-1]['reached'] else 'NOT reached'}", flush=True)
+        print(f"{family}: reached on {sum(r['reached'] for r in rows)}/10; median p = "
+              f"{statistics.median(r['p_success'] for r in rows):.3f}, median TTS99 = "
+              f"{statistics.median(r['tts99'] for r in rows) * 1e3:.3f} ms")
+        RESULTS[f"neal_{family}"] = rows
+
+
+# --------------------------------------------------------------------------- harness overhead
+
+
+def bench_overhead(args) -> None:
+    header("harness overhead, n = 1000 dense (median of repeats, interleaved)")
+    problem = random_problem(1000, seed=3)
+    rows = []
+    for solver in (SpectralSolver(), NealSolver(num_reads=4, num_sweeps=100)):
+        solver.warm_up()
+        solver.solve(problem, seed=0)
+        bare, wrapped = [], []
+        for _ in range(args.overhead_repeats):
+            bare.append(median_time(lambda: solver.solve(problem, seed=0), 1))
+            wrapped.append(median_time(lambda: run(solver, problem, seed=0), 1))
+        b, w = statistics.median(bare), statistics.median(wrapped)
+        rows.append({"solver": solver.label, "bare_s": b, "harness_s": w, "overhead": w / b - 1.0})
+        print(f"{solver.label:30s} bare {b:8.4f} s  harness {w:8.4f} s  overhead {100 * (w / b - 1):+6.2f} %", flush=True)
+    RESULTS["harness_overhead"] = rows
+
+
+SECTIONS = {"exhaustive": bench_exhaustive, "cpsat": bench_cpsat, "neal": bench_neal, "overhead": bench_overhead}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sections", nargs="*", choices=[*SECTIONS, []], help="sections to run (default: all)")
+    parser.add_argument("--orlib", type=Path, default=ROOT.parent / "shared" / "data" / "orlib-bqp")
+    parser.add_argument("--exhaustive-budget", type=float, default=60.0)
+    parser.add_argument("--exhaustive-start", type=int, default=30)
+    parser.add_argument("--cpsat-limit", type=float, default=120.0)
+    parser.add_argument("--cpsat-workers", type=int, nargs="+", default=[2])
+    parser.add_argument("--neal-reads", type=int, default=1000)
+    parser.add_argument("--neal-sweeps", type=int, default=1000)
+    parser.add_argument("--overhead-repeats", type=int, default=7)
+    parser.add_argument("--json", type=Path, default=None, help="also write the numbers to this file")
+    args = parser.parse_args(argv)
+    print(f"qubo-bench solver benchmarks; {load()}")
+    for name in args.sections or list(SECTIONS):
+        SECTIONS[name](args)
+    if args.json:
+        args.json.write_text(json.dumps(RESULTS, indent=1, default=lambda v: None if isinstance(v, float) and math.isnan(v) else str(v)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
