@@ -117,7 +117,7 @@ def triangulate_polygons(polygons: list):
 
     Parameters
     ----------
-    polygons : list of sequences of int
+    polygons : list of sequences of int, or (P, k) int array
         Each with at least three vertex indices.
 
     Returns
@@ -126,6 +126,13 @@ def triangulate_polygons(polygons: list):
     source : (T,) int64
         Index of the polygon each triangle came from.
     """
+    if isinstance(polygons, np.ndarray) and polygons.ndim == 2 and polygons.shape[1] >= 3:
+        k = polygons.shape[1]
+        fan = np.arange(1, k - 1)
+        triangles = np.stack(
+            [np.repeat(polygons[:, 0], k - 2), polygons[:, fan].ravel(), polygons[:, fan + 1].ravel()], axis=1
+        )
+        return triangles.astype(np.int64), np.repeat(np.arange(len(polygons)), k - 2)
     sizes = np.fromiter((len(p) for p in polygons), np.int64, len(polygons))
     if np.any(sizes < 3):
         bad = int(np.argmax(sizes < 3))
@@ -192,18 +199,143 @@ def _read_off(path: str):
     return vertices.reshape(-1, 3), polygons
 
 
-def _read_ply(path: str):
-    """Vertices and polygons of a PLY file, from trimesh's raw elements (before triangulation)."""
-    import trimesh
+_PLY_TYPES = {
+    "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
+    "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
+    "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
+    "float": "f4", "float32": "f4", "double": "f8", "float64": "f8",
+}  # fmt: skip
 
-    mesh = trimesh.load(path, process=False, force="mesh")
-    raw = mesh.metadata.get("_ply_raw", {}).get("face", {}).get("data", {})
-    lists = raw.get("vertex_indices", raw.get("vertex_index")) if isinstance(raw, dict) else None
-    if lists is None:
-        return np.asarray(mesh.vertices, np.float64), [list(f) for f in np.asarray(mesh.faces)]
-    lists = np.asarray(lists)
-    polygons = lists.tolist() if lists.dtype != object else [list(p) for p in lists]
-    return np.asarray(mesh.vertices, np.float64), polygons
+
+def _read_ply(path: str):
+    """Vertices and polygons of an ASCII or binary PLY file, polygons as they are in the file.
+
+    Returns
+    -------
+    vertices : (V, 3) float64
+    polygons : list of lists of int, or (P, k) int64 when all have k vertices
+    """
+    with open(path, "rb") as handle:
+        data = handle.read()
+    marker = data.find(b"end_header")
+    if not data.startswith(b"ply") or marker < 0:
+        raise InputError("not a PLY file (missing ply header)")
+    body_start = data.index(b"\n", marker) + 1
+    encoding, elements = _ply_header(data[:body_start].decode("ascii").splitlines())
+    body = data[body_start:]
+    if encoding == "ascii":
+        reader = _PlyText(body.split())
+    elif encoding in ("binary_little_endian", "binary_big_endian"):
+        reader = _PlyBinary(body, "<" if encoding == "binary_little_endian" else ">")
+    else:
+        raise InputError(f"unknown PLY format {encoding!r}")
+    vertices = polygons = None
+    for name, count, properties in elements:
+        values = reader.element(count, properties)
+        if name == "vertex":
+            try:
+                vertices = np.stack([np.asarray(values[axis], np.float64) for axis in "xyz"], axis=1)
+            except KeyError:
+                raise InputError("PLY vertices need x, y and z properties") from None
+        elif name == "face":
+            key = "vertex_indices" if "vertex_indices" in values else "vertex_index"
+            if key not in values:
+                raise InputError("PLY faces need a vertex_indices list")
+            polygons = values[key]
+            break
+    if vertices is None:
+        raise InputError("the PLY file has no vertex element")
+    return vertices, [] if polygons is None else polygons
+
+
+def _ply_header(lines: list):
+    """(encoding, [(element name, count, [(property, type, list count type or None)])])."""
+    encoding, elements = None, []
+    for line in lines[1:]:
+        words = line.split()
+        if not words or words[0] in ("comment", "obj_info", "end_header"):
+            continue
+        if words[0] == "format":
+            encoding = words[1]
+        elif words[0] == "element":
+            elements.append((words[1], int(words[2]), []))
+        elif words[0] == "property" and elements:
+            if words[1] == "list":
+                elements[-1][2].append((words[4], _PLY_TYPES[words[3]], _PLY_TYPES[words[2]]))
+            else:
+                elements[-1][2].append((words[2], _PLY_TYPES[words[1]], None))
+        else:
+            raise InputError(f"bad PLY header line {line!r}")
+    return encoding, elements
+
+
+class _PlyText:
+    """Sequential reader of ASCII PLY elements: {property: (count,) array or list of lists}."""
+
+    def __init__(self, tokens: list):
+        self.tokens = tokens
+        self.at = 0
+
+    def element(self, count: int, properties: list) -> dict:
+        if all(size is None for _, _, size in properties):
+            n = count * len(properties)
+            table = np.array(self.tokens[self.at : self.at + n], np.float64).reshape(count, len(properties))
+            if table.shape[0] != count:
+                raise InputError("truncated PLY file")
+            self.at += n
+            return {name: table[:, k] for k, (name, _, _) in enumerate(properties)}
+        values = {name: [] for name, _, _ in properties}
+        for _ in range(count):
+            for name, _, size in properties:
+                if size is None:
+                    values[name].append(float(self.tokens[self.at]))
+                    self.at += 1
+                else:
+                    n = int(self.tokens[self.at])
+                    values[name].append([int(t) for t in self.tokens[self.at + 1 : self.at + 1 + n]])
+                    self.at += 1 + n
+        return values
+
+
+class _PlyBinary:
+    """Sequential reader of binary PLY elements, vectorised when every list has the same length."""
+
+    def __init__(self, body: bytes, endian: str):
+        self.body = body
+        self.endian = endian
+        self.at = 0
+
+    def _fixed(self, count: int, fields: list) -> np.ndarray:
+        dtype = np.dtype([(name, self.endian + kind, shape) for name, kind, shape in fields])
+        if self.at + count * dtype.itemsize > len(self.body):
+            raise InputError("truncated PLY file")
+        table = np.frombuffer(self.body, dtype, count, self.at)
+        self.at += count * dtype.itemsize
+        return table
+
+    def element(self, count: int, properties: list) -> dict:
+        lists = [p for p in properties if p[2] is not None]
+        if not lists:
+            table = self._fixed(count, [(name, kind, ()) for name, kind, _ in properties])
+            return {name: table[name] for name, _, _ in properties}
+        if len(properties) == 1 and count > 0:
+            name, kind, size = properties[0]
+            first = int(np.frombuffer(self.body, self.endian + size, 1, self.at)[0])
+            dtype = np.dtype([("n", self.endian + size), ("v", self.endian + kind, (first,))])
+            if self.at + count * dtype.itemsize <= len(self.body):
+                table = np.frombuffer(self.body, dtype, count, self.at)
+                if np.all(table["n"] == first):
+                    self.at += count * dtype.itemsize
+                    return {name: table["v"].astype(np.int64)}
+        values = {name: [] for name, _, _ in properties}
+        for _ in range(count):
+            for name, kind, size in properties:
+                if size is None:
+                    values[name].append(self._fixed(1, [("x", kind, ())])["x"][0])
+                else:
+                    n = int(self._fixed(1, [("n", size, ())])["n"][0])
+                    values[name].append(self._fixed(1, [("v", kind, (n,))])["v"][0].tolist())
+        return values
 
 
 _POLYGON_READERS = {"off": _read_off, "ply": _read_ply}

@@ -119,7 +119,7 @@ def test_every_bad_input_gives_one_line_and_a_nonzero_exit(tmp_path, capsys, com
     paths.update(write_bad_npz(tmp_path))
     paths["missing.obj"] = tmp_path / "missing.obj"
     expected = {
-        "garbage.ply": "unreadable",
+        "garbage.ply": "not a PLY file",
         "broken.npz": "unreadable",
         "model.xyz": "unknown format",
         "nan.obj": "NaN",

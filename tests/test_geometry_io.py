@@ -199,7 +199,7 @@ def test_write_refuses_mismatched_dimension_and_format(tmp_path):
         ("short.off", "OFF\n3 1 0\n0 0 0\n", "truncated"),
         ("notoff.off", "hello\n", "OFF header"),
         ("two.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n", "at least 3"),
-        ("binary.ply", "\x00\x01garbage", "unreadable"),
+        ("binary.ply", "\x00\x01garbage", "not a PLY file"),
         ("drawing.svg", "<svg", "unreadable"),
         ("model.xyz", "1 2 3\n", "unknown format"),
         ("noext", "1 2 3\n", "no file suffix"),
@@ -218,3 +218,54 @@ def test_missing_file_and_directory(tmp_path):
         load_geometry(tmp_path / "missing.obj")
     with pytest.raises(InputError, match="not a regular file"):
         load_geometry(tmp_path)
+
+
+def binary_ply(path, vertices, polygons, endian="<", face_colour=False):
+    tag = "little" if endian == "<" else "big"
+    header = [
+        "ply",
+        f"format binary_{tag}_endian 1.0",
+        f"element vertex {len(vertices)}",
+        "property float x",
+        "property float y",
+        "property float z",
+        f"element face {len(polygons)}",
+        "property list uchar int vertex_indices",
+    ]
+    header += ["property uchar red"] if face_colour else []
+    body = np.asarray(vertices, endian + "f4").tobytes()
+    for polygon in polygons:
+        body += np.uint8(len(polygon)).tobytes() + np.asarray(polygon, endian + "i4").tobytes()
+        body += b"\x07" if face_colour else b""
+    path.write_bytes(("\n".join(header + ["end_header"]) + "\n").encode() + body)
+
+
+@pytest.mark.parametrize("endian", ["<", ">"])
+@pytest.mark.parametrize("face_colour", [False, True])
+@pytest.mark.parametrize("polygons", [[[0, 3, 2, 1], [1, 2, 4]], [[0, 3, 2, 1], [1, 4, 2, 0]]])
+def test_binary_ply_polygons_of_any_size(tmp_path, endian, face_colour, polygons):
+    vertices = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0.5, 0]]
+    binary_ply(tmp_path / "p.ply", vertices, polygons, endian, face_colour)
+    mesh = load_geometry(tmp_path / "p.ply")
+    assert np.allclose(mesh.vertices, vertices)
+    expected, source = triangulate_polygons(polygons)
+    assert np.array_equal(mesh.faces, expected) and np.array_equal(mesh.face_source, source)
+
+
+def test_truncated_binary_ply_is_unreadable(tmp_path):
+    binary_ply(tmp_path / "p.ply", [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    data = (tmp_path / "p.ply").read_bytes()
+    (tmp_path / "p.ply").write_bytes(data[:-5])
+    with pytest.raises(InputError, match="p.ply"):
+        load_geometry(tmp_path / "p.ply")
+
+
+def test_trimesh_written_ply_and_glb_read_back(tmp_path):
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    for name in ("s.ply", "s.glb"):
+        sphere.export(tmp_path / name)
+        mesh = load_geometry(tmp_path / name)
+        assert mesh.n_faces == len(sphere.faces) and mesh.face_source is None
+        assert extract_patches(mesh).n_patches == 1
