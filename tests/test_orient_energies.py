@@ -67,7 +67,8 @@ def test_sign_aware_problem_breaks_the_global_symmetry():
 def test_accuracy_table_mean_and_worst():
     rows = [
         {"family": "f", "orienter": "a", "status": "ok", "accuracy": 1.0, "accuracy_up_to_flip": 1.0, "wall_time": 1.0},
-        {"family": "f", "orienter": "a", "status": "ok", "accuracy": 0.25, "accuracy_up_to_flip": 0.75, "wall_time": 3.0},
+        {"family": "f", "orienter": "a", "status": "ok", "accuracy": 0.25, "accuracy_up_to_flip": 0.75, "wall_time": 3.0,
+         "truth_mismatch": True},
         {"family": "f", "orienter": "a", "status": "error", "accuracy": math.nan, "accuracy_up_to_flip": math.nan,
          "wall_time": math.nan},
     ]
@@ -75,6 +76,7 @@ def test_accuracy_table_mean_and_worst():
     assert (row["runs"], row["errors"]) == (3, 1)
     assert row["mean"] == pytest.approx(0.625) and row["worst"] == 0.25
     assert row["worst_up_to_flip"] == 0.75 and row["mean_time"] == 2.0
+    assert row["mismatch"] == 0.5
 
 
 def test_evaluation_rows_cover_every_orienter():

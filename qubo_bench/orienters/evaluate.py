@@ -143,6 +143,8 @@ def accuracy_table(rows) -> list:
     table : list of dict
         ``family``, ``orienter``, ``runs``, ``errors``, ``mean``, ``worst`` (area-weighted
         accuracy after the global sign), ``mean_up_to_flip``, ``worst_up_to_flip``,
+        ``mismatch`` (share of runs differing from the truth beyond a global flip; for the
+        Dirichlet energy with an exact solver, "energy-optimal but wrong", MATH.md §8) and
         ``mean_time``.
     """
     groups: dict[tuple, list] = {}
@@ -160,6 +162,7 @@ def accuracy_table(rows) -> list:
             "worst": float(acc.min()) if len(ok) else math.nan,
             "mean_up_to_flip": float(up.mean()) if len(ok) else math.nan,
             "worst_up_to_flip": float(up.min()) if len(ok) else math.nan,
+            "mismatch": float(np.mean([bool(r.get("truth_mismatch")) for r in ok])) if len(ok) else math.nan,
             "mean_time": float(times.mean()) if len(ok) else math.nan,
         })
     return table
@@ -233,7 +236,7 @@ def main(argv=None) -> int:
         if row["status"] != "ok":
             print(f"{row['family']} seed {row['seed']} {row['orienter']}: {row['error']}", file=sys.stderr)
     _print_rows(accuracy_table(rows), ["family", "orienter", "runs", "errors", "mean", "worst",
-                                      "mean_up_to_flip", "worst_up_to_flip", "mean_time"])
+                                      "mean_up_to_flip", "worst_up_to_flip", "mismatch", "mean_time"])
     if args.real:
         agreement = [r for r in real_mesh_agreement() if r.get("b") is not None]
         _print_rows(agreement, ["mesh", "a", "b", "agreement", "agreement_up_to_flip"])
