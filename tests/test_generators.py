@@ -166,6 +166,14 @@ def test_torso2d_body_winds_once_and_attachments_sit_on_the_body():
         distance = np.linalg.norm(ends[:, None] - outline[None], axis=-1).min(axis=1)
         assert np.all(distance < 1e-9)
         assert not part["closed"]
+    # Gaps never open under an attachment: its endpoints sit on vertices of the (cut) body.
+    for seed in range(10):
+        cut = generate("torso2d", seed=seed, pieces=8)
+        body_vertices = cut.vertices[np.unique(solid_faces(cut))]
+        for part in [p for p in cut.meta["parts"] if not p["solid"]]:
+            a, b = part["faces"]
+            ends = cut.vertices[[min(cut.faces[a]), max(cut.faces[b - 1])]]
+            assert np.linalg.norm(ends[:, None] - body_vertices[None], axis=-1).min(axis=1).max() < 1e-9
     # Sunk in by attachment_offset, the endpoints lie inside the complete torso.
     sunk = generate("torso2d", seed=0, attachment_offset=0.03).with_truth_applied()
     closed_outline = np.stack([np.arange(len(outline)), (np.arange(len(outline)) + 1) % len(outline)], axis=1)

@@ -75,24 +75,30 @@ def torso2d(
     if not 0 < attachment_size < 0.5:
         raise InputError(f"attachment_size must lie in (0, 0.5), got {attachment_size}")
     points = torso_outline(segments)
+    n = len(points)
     height = float(np.ptp(points[:, 1]))
-    parts = _pieces_parts("body", cut_outline(points, pieces, gap, rng))
     # Shoulder: the outline point with the largest x above the chest; side: at the waist.
     upper = points[:, 1] > 0.4
     shoulder = np.nonzero(upper)[0][np.argmax(points[upper, 0])]
     side_range = np.abs(points[:, 1] + 0.2) < 0.15
     side = np.nonzero(side_range & (points[:, 0] < 0))[0]
     side = side[np.argmin(points[side, 0])]
+    step = float(np.linalg.norm(points[1] - points[0]))  # the outline is evenly spaced
+    half = max(1, int(np.round(attachment_size * height / (2 * step))))  # chord = 2·half segments
+    # The body stays whole under each attachment (and one segment beyond), so that the small
+    # part is attached to a large one, as in the paper's figure.
+    under = np.zeros(n, bool)
+    for at in (shoulder, side):
+        under[(at + np.arange(-half - 1, half + 1)) % n] = True
+    parts = _pieces_parts("body", cut_outline(points, pieces, gap, rng, keep=under))
     for name, at in (("shoulder", shoulder), ("side", side)):
-        parts.append(_attachment(name, points, at, attachment_size * height, attachment_offset * height))
+        parts.append(_attachment(name, points, at, half, attachment_offset * height))
     return finish(parts, rng, flip_prob)
 
 
-def _attachment(name: str, outline_points: np.ndarray, at: int, chord: float, offset: float, n_arc: int = 9) -> Part:
-    """A half-ellipse on the outline around point ``at``, from the earlier to the later point."""
+def _attachment(name: str, outline_points: np.ndarray, at: int, half: int, offset: float, n_arc: int = 9) -> Part:
+    """A half-ellipse from outline point ``at - half`` to ``at + half``, bulging outward."""
     n = len(outline_points)
-    step = np.linalg.norm(outline_points[(at + 1) % n] - outline_points[at])
-    half = max(1, int(np.round(chord / (2 * step))))
     a, b = outline_points[(at - half) % n], outline_points[(at + half) % n]
     along = (b - a) / np.linalg.norm(b - a)
     outward = np.array([along[1], -along[0]])  # right of the CCW direction of travel

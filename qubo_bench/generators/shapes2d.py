@@ -63,7 +63,7 @@ def torso_outline(n_points: int) -> np.ndarray:
     return dense[np.searchsorted(arc, targets)]
 
 
-def cut_outline(points: np.ndarray, n_pieces: int, gap: int, rng: np.random.Generator):
+def cut_outline(points: np.ndarray, n_pieces: int, gap: int, rng: np.random.Generator, keep=None):
     """Cut a closed outline into ``n_pieces`` open polylines, removing ``gap`` segments at each cut.
 
     Parameters
@@ -72,6 +72,9 @@ def cut_outline(points: np.ndarray, n_pieces: int, gap: int, rng: np.random.Gene
         Closed outline; segment i runs from point i to point i + 1 (mod N).
     n_pieces, gap : int
         With ``gap = 0`` the outline stays closed (only ``n_pieces = 1`` is allowed then).
+    keep : (N,) bool, optional
+        Segments that should not be removed: a cut landing on them moves to the nearest place
+        where it removes none (if there is one between its neighbours).
 
     Returns
     -------
@@ -89,6 +92,8 @@ def cut_outline(points: np.ndarray, n_pieces: int, gap: int, rng: np.random.Gene
     sector = n / n_pieces
     cuts = np.floor(np.arange(n_pieces) * sector + rng.uniform(0, sector - gap, size=n_pieces)).astype(int)
     cuts = np.sort(cuts % n)
+    if keep is not None:
+        cuts = _move_cuts_off(cuts, gap, np.asarray(keep, bool))
     pieces = []
     for k in range(n_pieces):
         start = cuts[k] + gap
@@ -96,3 +101,25 @@ def cut_outline(points: np.ndarray, n_pieces: int, gap: int, rng: np.random.Gene
         if stop - start >= 1:
             pieces.append(points[np.arange(start, stop + 1) % n])
     return pieces
+
+
+def _move_cuts_off(cuts: np.ndarray, gap: int, keep: np.ndarray) -> np.ndarray:
+    """Shift each cut that would remove a kept segment to the nearest allowed start.
+
+    A cut at c removes segments c .. c + gap - 1; it must stay at least ``gap`` after the previous
+    cut and ``gap`` before the next one. Deterministic: no random numbers are drawn.
+    """
+    n = len(keep)
+    cuts = cuts.copy()
+    removes_kept = lambda c: bool(keep[(c + np.arange(gap)) % n].any())  # noqa: E731
+    for k in range(len(cuts)):
+        if not removes_kept(cuts[k]):
+            continue
+        previous = cuts[k - 1] - (n if k == 0 else 0) if len(cuts) > 1 else cuts[k] - n
+        following = cuts[(k + 1) % len(cuts)] + (n if k == len(cuts) - 1 else 0) if len(cuts) > 1 else cuts[k] + n
+        for shift in sorted(range(-n, n + 1), key=abs):
+            c = cuts[k] + shift
+            if previous + gap <= c <= following - gap and not removes_kept(c):
+                cuts[k] = c % n
+                break
+    return np.sort(cuts)
