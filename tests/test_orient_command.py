@@ -132,6 +132,19 @@ def test_too_many_patches_suggests_another_solver(tmp_path, capsys):
     save_instance(Instance(triangles.reshape(-1, 3), np.arange(135).reshape(45, 3)), source)
     line = one_error_line(capsys, ["orient", str(source), "-o", str(tmp_path / "o.obj"), "--solver", "exhaustive"])
     assert "45 patches" in line and "--solver" in line
+    # the solver's own limit, set with --param, is what counts
+    line = one_error_line(capsys, ["orient", str(source), "-o", str(tmp_path / "o.obj"), "--param", "max_n=3",
+                                   "--param", "max_n=4"])
+    assert "twice" in line
+
+
+def test_solver_parameters_reach_the_solver(tmp_path, capsys):
+    source = tmp_path / "cube.obj"
+    write_text_mesh(source, CUBE_VERTICES, CUBE_QUADS)
+    out = str(tmp_path / "o.obj")
+    assert main(["orient", str(source), "-o", out, "--quiet", "--param", "max_n=1"]) == 0  # one patch
+    line = one_error_line(capsys, ["orient", str(source), "-o", out, "--param", "max_n=0"])
+    assert "1 patch " in line and "max_n = 0" in line
 
 
 def test_large_inputs_show_progress(tmp_path, capsys, monkeypatch):

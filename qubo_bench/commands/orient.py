@@ -25,6 +25,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--energy", choices=ENERGIES, default=None, help="energy to minimize (default: dirichlet)")
     parser.add_argument("--baseline", choices=BASELINES, default=None, help="use a baseline orienter instead of an energy")
     parser.add_argument("--solver", default="exhaustive", help="QUBO solver for the energy (default: exhaustive)")
+    parser.add_argument("--param", action="append", default=[], metavar="K=V",
+                        help="solver parameter, repeatable (as for 'qubo-bench solve')")
     parser.add_argument("--eps", type=float, default=None, help="softening length relative to the bounding-box diagonal")
     parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 4)")
     parser.add_argument("--time-limit", type=float, default=None, help="solver time limit in seconds")
@@ -38,6 +40,7 @@ def add_arguments(parser) -> None:
 
 
 def _orienter(args):
+    from qubo_bench.commands.solve import parse_params
     from qubo_bench.orienters import get_orienter
 
     if args.baseline is not None:
@@ -45,7 +48,7 @@ def _orienter(args):
             raise InputError("give either --energy or --baseline, not both")
         return get_orienter(args.baseline)
     args.energy = args.energy or "dirichlet"
-    params = {"solver": args.solver, "time_limit": args.time_limit}
+    params = {"solver": args.solver, "solver_params": parse_params(args.param), "time_limit": args.time_limit}
     if args.eps is not None:
         params["eps"] = args.eps
     if args.lam is not None:

@@ -20,8 +20,8 @@ ENERGIES = ("dirichlet", "dirichlet+rays")
 
 
 def orient_by_energy(
-    instance, *, energy="dirichlet", solver="exhaustive", eps=None, method="boundary", lam=DEFAULT_LAMBDA,
-    rays_per_patch=64, time_limit=None, seed=None, progress=None,
+    instance, *, energy="dirichlet", solver="exhaustive", solver_params=None, eps=None, method="boundary",
+    lam=DEFAULT_LAMBDA, rays_per_patch=64, time_limit=None, seed=None, progress=None,
 ):
     """Orient ``instance`` by minimizing an energy over patch signs.
 
@@ -33,6 +33,8 @@ def orient_by_energy(
         with the visibility field of :mod:`qubo_bench.sign_aware` (which sets the sign itself).
     solver : str
         A registered QUBO solver.
+    solver_params : dict, optional
+        Keyword parameters of the solver (e.g. ``{"max_n": 30}``).
     eps : float, optional
         Softening length relative to the bounding-box diagonal; the assembly default if None.
     method : {"boundary", "quadrature"}
@@ -90,14 +92,15 @@ def orient_by_energy(
         )
         problem = sign_aware_problem(problem, votes, lam)
         lap("rays")
-    qubo_solver = make_solver(solver)
+    qubo_solver = make_solver(solver, **(solver_params or {}))
     note(f"solving {patches.n_patches} patches with {solver}")
     result = run_solver(qubo_solver, problem, time_limit=time_limit, seed=seed)
     lap("solve")
     if result.status not in ("ok", "timeout"):
         reason = result.info.get("reason") or result.info.get("error") or result.status
         raise InputError(
-            f"solver {solver!r} could not solve {patches.n_patches} patches ({reason}); "
+            f"solver {solver!r} could not solve {patches.n_patches} patch{'es' if patches.n_patches != 1 else ''} "
+            f"({reason}); "
             "try --solver cpsat (exact, larger sizes) or --solver neal (heuristic, any size)"
         )
     spins = np.asarray(result.spins, dtype=np.int8)
@@ -126,6 +129,8 @@ class DirichletOrienter(Orienter):
     ----------
     solver : str
         A registered QUBO solver (``qubo-bench solvers`` lists them).
+    solver_params : dict, optional
+        Keyword parameters of the solver.
     eps : float, optional
         Softening length relative to the bounding-box diagonal (the assembly default if None).
     method : {"boundary", "quadrature"}
@@ -137,9 +142,10 @@ class DirichletOrienter(Orienter):
     name = "dirichlet"
     energy = "dirichlet"
 
-    def __init__(self, solver: str = "exhaustive", eps: float | None = None, method: str = "boundary",
-                 time_limit: float | None = None):
+    def __init__(self, solver: str = "exhaustive", solver_params: dict | None = None, eps: float | None = None,
+                 method: str = "boundary", time_limit: float | None = None):
         self.solver = solver
+        self.solver_params = dict(solver_params) if solver_params else None
         self.eps = eps
         self.method = method
         self.time_limit = time_limit
@@ -149,7 +155,8 @@ class DirichletOrienter(Orienter):
 
     def _orient(self, instance, seed):
         return orient_by_energy(
-            instance, energy=self.energy, solver=self.solver, eps=self.eps, method=self.method,
+            instance, energy=self.energy, solver=self.solver, solver_params=self.solver_params, eps=self.eps,
+            method=self.method,
             time_limit=self.time_limit, seed=seed, **self._energy_params(),
         )
 
@@ -159,7 +166,7 @@ class SignAwareOrienter(DirichletOrienter):
 
     Parameters
     ----------
-    solver, eps, method, time_limit
+    solver, solver_params, eps, method, time_limit
         As for :class:`DirichletOrienter`.
     lam : float
         λ, the weight of a patch's visibility vote relative to its coupling mass (default 4).
@@ -170,9 +177,10 @@ class SignAwareOrienter(DirichletOrienter):
     name = "dirichlet+rays"
     energy = "dirichlet+rays"
 
-    def __init__(self, solver: str = "exhaustive", eps: float | None = None, method: str = "boundary",
-                 time_limit: float | None = None, lam: float = DEFAULT_LAMBDA, rays_per_patch: int = 64):
-        super().__init__(solver=solver, eps=eps, method=method, time_limit=time_limit)
+    def __init__(self, solver: str = "exhaustive", solver_params: dict | None = None, eps: float | None = None,
+                 method: str = "boundary", time_limit: float | None = None, lam: float = DEFAULT_LAMBDA,
+                 rays_per_patch: int = 64):
+        super().__init__(solver=solver, solver_params=solver_params, eps=eps, method=method, time_limit=time_limit)
         self.lam = float(lam)
         self.rays_per_patch = int(rays_per_patch)
 
