@@ -90,16 +90,26 @@ def build_solver(kind: str, name: str, params: dict):
     return make_solver(name, **params)
 
 
-def warm_up(kind: str, solver, time_limit: float) -> None:
+#: Small instances orienters are warmed up on, per dimension: (family, parameters).
+ORIENTER_WARMUP_INSTANCES = {2: ("gaps2d", {"segments": 16, "pieces": 2}), 3: ("gaps3d", {"faces": 80, "patches": 2})}
+
+
+def warm_up(kind: str, solver, time_limit: float, dim: int | None = None) -> None:
     """Run the solver once, untimed, so that JIT compilation never lands in a measurement.
 
-    A solver with a ``warm_up()`` method (BenchOpt style) is trusted to do it itself; any other
-    solver solves a small random problem. Orienters warm up inside ``orient``.
+    A solver or orienter with a ``warm_up()`` method (BenchOpt style) is trusted to do it itself.
+    Any other solver solves a small random problem; any other orienter orients a small generated
+    instance of dimension ``dim`` (imports, JIT compilation and caches are then ready).
     """
     if hasattr(solver, "warm_up"):
         solver.warm_up()
         return
     if kind != "solver":
+        if dim in ORIENTER_WARMUP_INSTANCES:
+            from qubo_bench.generators import generate
+
+            family, params = ORIENTER_WARMUP_INSTANCES[dim]
+            solver.orient(generate(family, seed=0, **params), seed=0)
         return
     from qubo_bench.campaign.instances import random_ising_problem
     from solvers.harness import run
@@ -237,13 +247,15 @@ def main() -> None:
             payloads[payload["instance_key"]] = payload
         payloads.move_to_end(task["instance_key"])
         solver_key = (task["kind"], task["solver_name"], repr(sorted(task["params"].items())))
+        # Orienters take a different code path per dimension, so each dimension is warmed up.
+        warm_key = solver_key + ((task.get("dim"),) if task["kind"] == "orienter" else ())
         try:
             if solver_key not in solvers:
                 solvers[solver_key] = build_solver(task["kind"], task["solver_name"], task["params"])
             solver = solvers[solver_key]
-            if task.get("warmup", True) and solver_key not in warmed:
-                warm_up(task["kind"], solver, task["time_limit"])
-                warmed.add(solver_key)
+            if task.get("warmup", True) and warm_key not in warmed:
+                warm_up(task["kind"], solver, task["time_limit"], task.get("dim"))
+                warmed.add(warm_key)
         except Exception as exc:
             row = _error_row(exc)
             row["message"] = "setup failed: " + row["message"]
