@@ -111,16 +111,33 @@ def _parallel_pair(a, da, la, c, db, eps2, tol2):
 
 
 @njit(cache=True)
+def _points_needed(delta, order, rho_limit):
+    """Fewest Gauss points whose error bound ρ^(−2n) matches ``order`` points at ρ = rho_limit.
+
+    ``delta`` is the distance of the nearest singularity from the interval in half-lengths; the
+    Bernstein ellipse through it has ρ = δ + sqrt(δ² + 1).
+    """
+    rho = delta + math.sqrt(delta * delta + 1.0)
+    if rho <= rho_limit:
+        return order
+    return min(order, int(math.ceil(order * math.log(rho_limit) / math.log(rho))))
+
+
+@njit(cache=True)
 def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, eta, max_depth,
                   stack_lo, stack_hi, stack_depth):
     """Softened Neumann integral ∫∫ dl·dl′/sqrt(r² + ε²) of segments k and l (MATH.md §3, §5).
 
-    The shorter segment is the outer one. Its parameter interval is bisected until the softened
-    distance to the other segment is ≥ eta × sub-length; each accepted sub-interval then gets the
-    fewest Gauss–Legendre points whose error bound ρ^(−2n) (ρ of the Bernstein ellipse reaching
-    the nearest singularity) is no worse than that of the full ``order``-point rule at the
-    acceptance limit. Far pairs thus take 2–4 points, near ones ``order``. The inner integral is
-    closed form; near parallel pairs use the closed form of ``_parallel_pair``.
+    With D the distance between the segments and s = sqrt(D² + ε²):
+
+    - near parallel pairs: the closed form of ``_parallel_pair``;
+    - far pairs (s ≥ eta × the longer length): a tensor Gauss–Legendre rule, cheaper there than
+      the closed form, with per-segment point counts from ``_points_needed``;
+    - otherwise the shorter segment is the outer one, bisected until s ≥ eta × sub-length, with
+      the closed-form inner integral on each accepted sub-interval and ``_points_needed`` outer
+      points (``order`` at the acceptance limit, fewer farther out).
+
+    Every accepted piece then has the error bound of ``order`` points at ρ = 2η + sqrt(4η² + 1).
 
     Parameters
     ----------
@@ -132,10 +149,8 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
     value : float
     shared : float
         Signed coincident length (only parallel pairs can have one).
-    n_intervals : int
-        Outer sub-intervals evaluated (closed-form pairs count one).
-    n_points : int
-        Inner closed-form integrals evaluated.
+    n_evaluations : int
+        Pieces evaluated: accepted outer sub-intervals, or 1 for a closed-form or tensor pair.
     """
     if lengths[l] < lengths[k]:
         k, l = l, k
@@ -147,23 +162,41 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
     lb = lengths[l]
     dot = da[0] * db[0] + da[1] * db[1] + da[2] * db[2]
     if dot == 0.0:  # dl·dl′ vanishes identically
-        return 0.0, 0.0, 0, 0
+        return 0.0, 0.0, 0
     lb2 = lb * lb
+    # D ≥ (distance from the middle of the shorter segment to the longer one) − half its length
+    gap = _point_segment_distance(a[0] + 0.5 * da[0], a[1] + 0.5 * da[1], a[2] + 0.5 * da[2],
+                                  c[0], c[1], c[2], db[0], db[1], db[2], lb2) - 0.5 * la
+    gap = max(gap, 0.0)
+    soft = math.sqrt(gap * gap + eps2)
     crx = da[1] * db[2] - da[2] * db[1]
     cry = da[2] * db[0] - da[0] * db[2]
     crz = da[0] * db[1] - da[1] * db[0]
-    if crx * crx + cry * cry + crz * crz <= (PARALLEL_SINE * la * lb) ** 2:
-        gap = _point_segment_distance(a[0] + 0.5 * da[0], a[1] + 0.5 * da[1], a[2] + 0.5 * da[2],
-                                      c[0], c[1], c[2], db[0], db[1], db[2], lb2) - 0.5 * la
-        if gap <= 0.0 or gap * gap + eps2 < (eta * la) ** 2:
-            value, shared = _parallel_pair(a, da, la, c, db, eps2, tol2)
-            return value, shared, 1, 0
+    if crx * crx + cry * cry + crz * crz <= (PARALLEL_SINE * la * lb) ** 2 and soft < eta * la:
+        value, shared = _parallel_pair(a, da, la, c, db, eps2, tol2)
+        return value, shared, 1
     order = nodes.shape[0]
     rho_limit = 2.0 * eta + math.sqrt(4.0 * eta * eta + 1.0)
-    budget = order * math.log(rho_limit)
+    if soft >= eta * lb:
+        na = _points_needed(2.0 * soft / la, order, rho_limit)
+        nb = _points_needed(2.0 * soft / lb, order, rho_limit)
+        total = 0.0
+        for g in range(na):
+            u = nodes[na - 1, g]
+            px = a[0] + u * da[0] - c[0]
+            py = a[1] + u * da[1] - c[1]
+            pz = a[2] + u * da[2] - c[2]
+            inner = 0.0
+            for h in range(nb):
+                v = nodes[nb - 1, h]
+                rx = px - v * db[0]
+                ry = py - v * db[1]
+                rz = pz - v * db[2]
+                inner += weights[nb - 1, h] / math.sqrt(rx * rx + ry * ry + rz * rz + eps2)
+            total += weights[na - 1, g] * inner
+        return dot * total, 0.0, 1
     total = 0.0
-    n_intervals = 0
-    n_points = 0
+    n_evaluations = 0
     top = 0
     stack_lo[0] = 0.0
     stack_hi[0] = 1.0
@@ -188,21 +221,15 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
             stack_hi[top] = um
             stack_depth[top] = depth + 1
             continue
-        # singularity 2·sqrt(gap² + ε²)/sub-length half-lengths off the interval: ellipse ρ
-        delta = 2.0 * math.sqrt(gap * gap + eps2) / sub_length
-        rho = delta + math.sqrt(delta * delta + 1.0)
-        n = order
-        if rho > rho_limit:
-            n = min(order, int(math.ceil(budget / math.log(rho))))
+        n = _points_needed(2.0 * math.sqrt(gap * gap + eps2) / sub_length, order, rho_limit)
         partial = 0.0
         for g in range(n):
             u = u0 + (u1 - u0) * nodes[n - 1, g]
             partial += weights[n - 1, g] * _line_integral(a[0] + u * da[0], a[1] + u * da[1], a[2] + u * da[2],
                                                           c[0], c[1], c[2], db[0], db[1], db[2], lb, eps2)
         total += (u1 - u0) * partial
-        n_intervals += 1
-        n_points += n
-    return dot * total, 0.0, n_intervals, n_points
+        n_evaluations += 1
+    return dot * total, 0.0, n_evaluations
 
 
 @njit(parallel=True, cache=True)
@@ -227,25 +254,23 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
         Σ of softened Neumann integrals (without the 1/4π).
     shared : (T, n_patches) float64
         Σ of signed coincident lengths.
-    n_intervals, n_points : (T,) int64
-        Outer sub-intervals and inner closed-form integrals evaluated.
+    n_evaluations : (T,) int64
+        Pieces evaluated (see ``_segment_pair``).
     """
     n_items = item_first.shape[0]
     m = starts.shape[0]
     neumann = np.zeros((n_items, n_patches))
     shared = np.zeros((n_items, n_patches))
-    n_intervals = np.zeros(n_items, dtype=np.int64)
-    n_points = np.zeros(n_items, dtype=np.int64)
+    n_evaluations = np.zeros(n_items, dtype=np.int64)
     for item in prange(n_items):
         stack_lo = np.empty(max_depth + 2)
         stack_hi = np.empty(max_depth + 2)
         stack_depth = np.empty(max_depth + 2, dtype=np.int64)
-        intervals = 0
-        points = 0
+        count = 0
         for k in range(item_first[item], item_stop[item]):
             patch_k = segment_patch[k]
             for l in range(k, m):
-                value, overlap, n_sub, n_pts = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes,
+                value, overlap, n = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes,
                                                   weights, eta, max_depth, stack_lo, stack_hi, stack_depth)
                 patch_l = segment_patch[l]
                 if l != k and patch_l == patch_k:
@@ -253,11 +278,9 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
                     overlap *= 2.0
                 neumann[item, patch_l] += value
                 shared[item, patch_l] += overlap
-                intervals += n_sub
-                points += n_pts
-        n_intervals[item] = intervals
-        n_points[item] = points
-    return neumann, shared, n_intervals, n_points
+                count += n
+        n_evaluations[item] = count
+    return neumann, shared, n_evaluations
 
 
 @njit(parallel=True, cache=True)

@@ -126,7 +126,7 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     clock.lap("preprocessing")
 
     with dynamic_schedule():
-        neumann, shared, n_intervals, n_points = _boundary_items_3d(
+        neumann, shared, n_evaluations = _boundary_items_3d(
             starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches, eps_abs**2,
             tol**2, nodes, weights, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
         )
@@ -142,8 +142,7 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
         "n_pieces": m,
         "n_skipped_zero_length": int(np.count_nonzero(~keep)),
         "n_pairs": m * (m + 1) // 2,
-        "n_evaluations": int(n_intervals.sum()),
-        "n_line_integrals": int(n_points.sum()),
+        "n_evaluations": int(n_evaluations.sum()),
         "gauss_points": order,
         "diagonal": diagonal,
     }

@@ -51,7 +51,7 @@ def _pair(a, da, c, db, eps):
     nodes, weights = gauss_legendre_table(8)
     stack = np.empty(MAX_SUBDIVISION_DEPTH + 2)
     depth = np.empty(MAX_SUBDIVISION_DEPTH + 2, np.int64)
-    value, _, _, _ = _segment_pair(0, 1, starts, vectors, lengths, eps**2, 1e-20, np.asarray(nodes), np.asarray(weights),
+    value, _, _ = _segment_pair(0, 1, starts, vectors, lengths, eps**2, 1e-20, np.asarray(nodes), np.asarray(weights),
                                 ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH, stack, stack.copy(), depth)
     return value
 
