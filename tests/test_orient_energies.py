@@ -86,3 +86,31 @@ def test_evaluation_rows_cover_every_orienter():
     for row in rows:
         assert row["status"] == "ok" or row["orienter"] == "igl", row["error"]
         assert 0.0 <= row["accuracy"] <= 1.0 or row["status"] != "ok"
+
+
+def body_with_half_inserted_tubes():
+    """MATH.md §9's caution case: a closed sphere with two open cylinders half inside it (w = 2
+    where they overlap), given with both cylinders inside-out."""
+    import trimesh
+
+    from qubo_bench.generators.shapes3d import open_tube
+    from qubo_bench.instance import Instance
+
+    body = trimesh.creation.icosphere(3)
+    vertices, faces, truth = [body.vertices], [body.faces], [np.zeros(len(body.faces), bool)]
+    offset = len(body.vertices)
+    for axis in ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]):
+        tube_vertices, tube_faces = open_tube(0.15, 1.0, 24, 8)  # along z, normals away from the axis
+        rotation = trimesh.geometry.align_vectors([0.0, 0.0, 1.0], axis)[:3, :3]
+        vertices.append(tube_vertices @ rotation.T + axis)  # centred on the sphere: half inside
+        faces.append(tube_faces[:, ::-1] + offset)
+        truth.append(np.ones(len(tube_faces), bool))
+        offset += len(tube_vertices)
+    return Instance(np.vstack(vertices), np.vstack(faces), np.concatenate(truth))
+
+
+def test_sign_aware_energy_accepts_overlaps():
+    instance = body_with_half_inserted_tubes()
+    result = get_orienter("dirichlet+rays").orient(instance, seed=0)
+    assert result.info["n_patches"] == 3
+    assert accuracy(instance, result.flipped) == 1.0
