@@ -25,6 +25,8 @@ __all__ = [
     "load_geometry",
     "write_geometry",
     "drop_degenerate_faces",
+    "degenerate_face_mask",
+    "triangulate_polygons",
     "weld_vertices",
     "MESH_FORMATS",
     "PATH_FORMATS",
