@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 NAME = "report"
 HELP = "write the tables (Markdown, CSV, LaTeX), figures (PNG, PDF) and galleries of a results store"
 
@@ -15,6 +17,11 @@ def add_arguments(parser) -> None:
                         help="bootstrap resamples for the TTS99 intervals (default 200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
     parser.add_argument("--no-gallery", action="store_true", help="skip the picture galleries")
+    parser.add_argument("--no-timing", action="store_true",
+                        help="do not time the assembly methods; the assembly figure shows the stored times")
+    parser.add_argument("--orienter-seeds", type=int, default=3, metavar="K",
+                        help="seeds per family for the orienter accuracy table (default 3; 0 leaves it out)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     parser.add_argument("--gallery-size", type=int, default=3, metavar="K",
                         help="instances per gallery (default 3)")
 
@@ -22,8 +29,10 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from qubo_bench.report.build import build_report
 
+    progress = None if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
     written = build_report(args.db, args.output, references=args.reference, n_boot=args.bootstrap,
-                           seed=args.seed, gallery=not args.no_gallery, gallery_size=args.gallery_size)
+                           seed=args.seed, gallery=not args.no_gallery, gallery_size=args.gallery_size,
+                           timing=not args.no_timing, orienter_seeds=args.orienter_seeds, progress=progress)
     n_files = len(written["tables"]) + len(written["figures"]) + len(written["galleries"]) + 1
     print(f"wrote {n_files} files to {args.output}; start at {written['readme']}")
     return 0

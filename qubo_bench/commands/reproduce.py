@@ -13,7 +13,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--quick", action="store_true",
                         help="reduced setting: one case of each kind, coarser, 2 seeds in the sweep")
     parser.add_argument("--seeds", type=int, default=None, metavar="K",
-                        help="seeds 0..K-1 per sweep point (default 8, or 2 with --quick)")
+                        help="seeds 0..K-1 per sweep point (default 12, or 2 with --quick)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
 
 

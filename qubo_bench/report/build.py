@@ -38,6 +38,9 @@ class Results:
         ``instance_key -> scoring.Reference``.
     pairs : list of dict
         :func:`scoring.solver_instance_table` rows.
+    assembly : list of dict
+        Assembly time per (instance, method): measured
+        (:func:`~qubo_bench.report.assembly_timing.measure_assembly_times`) or as stored.
     """
 
     runs: list
@@ -46,6 +49,7 @@ class Results:
     scored: list
     optima: dict
     pairs: list
+    assembly: list = None
 
 
 def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
@@ -101,7 +105,8 @@ CURVE_FUNCTIONS = {
     "success_vs_n": lambda r: curves.success_vs_n(r.pairs),
     "gap_distribution": lambda r: curves.gap_distribution(r.scored),
     "accuracy_vs_gap": lambda r: curves.accuracy_vs_gap(r.scored),
-    "assembly_time_vs_n": lambda r: curves.assembly_time_vs_n(assembly_rows(r)),
+    "assembly_time_vs_n": lambda r: curves.assembly_time_vs_n(r.assembly if r.assembly is not None
+                                                              else assembly_rows(r)),
 }
 
 
@@ -156,7 +161,7 @@ def _figure_section(names) -> list:
 
 
 def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=True,
-                 gallery_size=3) -> dict:
+                 gallery_size=3, timing=True, orienter_seeds=3, progress=None) -> dict:
     """Write the report of the store ``db`` into ``out_dir``.
 
     Parameters
@@ -171,13 +176,27 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
         Draw the 2D and 3D picture galleries (needs the instances' generators or files).
     gallery_size : int
         Instances per gallery.
+    timing : bool
+        Time every assembly method on the campaign's instances for the assembly figure; when
+        False the figure shows the assembly times the campaign stored (its one method).
+    orienter_seeds : int
+        Seeds per family for issue 7's orienter table (Dirichlet energy, sign-aware energy and the
+        baselines on freshly generated small instances); 0 leaves it out.
+    progress : callable, optional
+        Called with one line of text per step.
 
     Returns
     -------
     dict
         ``"tables"``, ``"figures"``, ``"galleries"``: lists of written paths; ``"readme"``.
     """
+    say = progress or (lambda text: None)
     results = load_results(db, references=references, n_boot=n_boot, seed=seed)
+    say(f"read {len(results.runs)} runs on {len(results.instances)} instances")
+    if timing:
+        from qubo_bench.report.assembly_timing import measure_assembly_times
+
+        results.assembly = measure_assembly_times(results.instances, progress=say)
     os.makedirs(out_dir, exist_ok=True)
     table_dir = os.path.join(out_dir, "tables")
     figure_dir = os.path.join(out_dir, "figures")
@@ -187,7 +206,7 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
                 tables.environments(results.environments)]
     detail = [tables.per_instance(results.scored, results.instances, results.optima),
               tables.per_solver_instance(results.pairs)]
-    extra = _orienter_tables(results)
+    extra = _accuracy_tables(results, orienter_seeds, say)
     written = {"tables": [], "figures": [], "galleries": []}
     for table in [summary, *extra, *detail, *campaign]:
         written["tables"].extend(write_table(table, table_dir).values())
@@ -199,10 +218,9 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
 
     gallery_lines = []
     if gallery:
-        from qubo_bench.report import gallery as gallery_module
+        from qubo_bench.report.report_gallery import report_galleries
 
-        for entry in gallery_module.report_galleries(results, os.path.join(out_dir, "gallery"),
-                                                     per_gallery=gallery_size):
+        for entry in report_galleries(results, os.path.join(out_dir, "gallery"), per_gallery=gallery_size):
             written["galleries"].extend(entry["paths"])
             png = os.path.relpath(entry["paths"][0], out_dir)
             gallery_lines += [f"### {entry['title']}", "", entry["caption"], "", f"![{entry['title']}]({png})", ""]
@@ -231,15 +249,12 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     return written
 
 
-def _orienter_tables(results: Results) -> list:
-    """The orienter accuracy table (issue 7) when the campaign ran orienters beside the solvers."""
-    if not any(run.get("kind") == "orienter" for run in results.runs):
-        return []
-    try:
-        from qubo_bench.orienters import evaluate
-    except ImportError:
-        return []
-    table_function = getattr(evaluate, "accuracy_table", None)
-    if table_function is None:
-        return []
-    return [table_function(results.scored)]
+def _accuracy_tables(results: Results, orienter_seeds: int, say) -> list:
+    """Accuracy per family and method from the store; issue 7's orienter table when asked for."""
+    out = [tables.accuracy_by_method(results.runs)]
+    if orienter_seeds > 0:
+        from qubo_bench.orienters.evaluate import evaluate_orienters
+
+        say(f"orienters: every family, {orienter_seeds} seeds")
+        out.append(tables.orienter_acceptance(evaluate_orienters(seeds=range(orienter_seeds))))
+    return out

@@ -223,22 +223,32 @@ def accuracy_vs_gap(scored_runs) -> Curve:
 
 
 def assembly_time_vs_n(assembly_rows) -> Curve:
-    """Assembly wall time against n per assembly method (median over the instances of each size).
+    """Assembly wall time against n, one point per (instance, method), a series per method and dimension.
+
+    Points rather than medians: the methods are timed on different subsets of the instances (the
+    facet quadrature only on small ones), so a median per size would compare different instances.
 
     Parameters
     ----------
     assembly_rows : list of dict
-        One row per (instance, method) with ``method``, ``n`` and ``assembly_time`` (seconds).
+        One row per (instance, method) with ``method``, ``n``, ``assembly_time`` (seconds) and
+        optionally ``dim``.
     """
-    rows = [{"solver": r["method"], "n": r["n"], "t": r["assembly_time"]} for r in assembly_rows
-            if r.get("assembly_time") is not None and r.get("n")]
+    per_series = defaultdict(list)
+    for r in assembly_rows:
+        if r.get("assembly_time") is not None and r.get("n"):
+            label = r["method"] + (f", {r['dim']}D" if r.get("dim") else "")
+            per_series[label].append((r["n"], r["assembly_time"]))
+    series = [Series(label, *zip(*sorted(points))) for label, points in sorted(per_series.items())]
     return Curve(
         name="assembly_time_vs_n",
         title="Assembly time against problem size",
         xlabel="n (patches)",
         ylabel="assembly wall time [s]",
-        series=_median_by_size(rows, "t"),
+        series=series,
+        kind="scatter",
         xscale="log",
         yscale="log",
-        note="Median over the instances of each size; one series per assembly method.",
+        note="One point per instance and method, timed after a JIT warm-up, patch extraction excluded; "
+             "the facet quadrature (O(F²) facet pairs) is timed on the smaller instances only.",
     )

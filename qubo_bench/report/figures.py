@@ -15,7 +15,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 from qubo_bench.report.curves_data import Curve
 from qubo_bench.report.writers import Column, Table, write_table
 
-__all__ = ["new_figure", "draw_curve", "save_figure", "write_curve", "series_colors"]
+__all__ = ["new_figure", "draw_curve", "save_figure", "write_curve", "series_colors", "legend_labels"]
 
 # One colour per label, stable across figures (tab10, colour-blind friendlier than the default cycle
 # only in its order; markers make series distinguishable in grey-scale print too).
@@ -28,6 +28,19 @@ def series_colors(labels) -> dict:
     """Map each label to a (colour, marker) pair, in sorted label order so figures agree."""
     return {label: (_PALETTE[k % len(_PALETTE)], _MARKERS[k % len(_MARKERS)])
             for k, label in enumerate(sorted(set(labels)))}
+
+
+def legend_labels(labels) -> dict:
+    """Labels for a legend: ``neal[num_reads=20]`` becomes ``neal`` when the base names stay unique.
+
+    Parameters are long and listed in the report's solver table; the figure's CSV keeps the full
+    labels.
+    """
+    labels = list(labels)
+    short = [label.split("[", 1)[0] for label in labels]
+    if len(set(short)) == len(set(labels)):
+        return dict(zip(labels, short))
+    return {label: label for label in labels}
 
 
 def new_figure(width=6.4, height=4.2) -> Figure:
@@ -51,18 +64,19 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     fig = new_figure()
     ax = fig.add_subplot()
     styles = styles or series_colors(s.label for s in curve.series)
+    names = legend_labels(s.label for s in curve.series)
     for axis, scale in (("x", curve.xscale), ("y", curve.yscale)):
         kwargs = {"linthresh": 1e-6} if scale == "symlog" else {}
         getattr(ax, f"set_{axis}scale")(scale, **kwargs)
     for s in curve.series:
         color, marker = styles.get(s.label, ("black", "o"))
         if curve.kind == "step":
-            ax.step(s.x, s.y, where="post", color=color, label=s.label, lw=1.8)
+            ax.step(s.x, s.y, where="post", color=color, label=names[s.label], lw=1.8)
         elif curve.kind == "scatter":
-            ax.scatter(s.x, s.y, color=color, marker=marker, label=s.label, s=22, alpha=0.75,
+            ax.scatter(s.x, s.y, color=color, marker=marker, label=names[s.label], s=22, alpha=0.75,
                        edgecolors="none")
         else:
-            ax.plot(s.x, s.y, color=color, marker=marker, label=s.label, lw=1.6, ms=5)
+            ax.plot(s.x, s.y, color=color, marker=marker, label=names[s.label], lw=1.6, ms=5)
     # Bands are drawn after the lines so that an unbounded upper end (TTS99 = ∞ inside the
     # interval) can be clipped to the top of the axes the lines set.
     bottom, top = ax.get_ylim()
@@ -86,7 +100,7 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     if curve.empty:
         ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center", color="grey")
     elif curve.series:
-        ax.legend(fontsize="small", frameon=False)
+        ax.legend(fontsize="small", framealpha=0.85, edgecolor="none")
     if curve.note:
         fig.text(0.01, 0.005, curve.note, fontsize=7, color="dimgray", ha="left", va="bottom",
                  wrap=True)

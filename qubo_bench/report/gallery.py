@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from assembly import winding_numbers
+from qubo_bench import scoring
 from qubo_bench.report.figures import save_figure
 from qubo_bench.report.gallery_draw import Panel2D, Panel3D, draw_gallery_2d, draw_gallery_3d
 
@@ -19,6 +20,8 @@ __all__ = ["Orientation", "field_2d", "panels_2d", "panels_3d", "write_gallery",
 
 #: Grid points per side of a 2D winding-number field.
 FIELD_RESOLUTION = 180
+#: Energies below this print as zero: they are round-off (a closed, consistent surface has E = 0).
+ZERO_ENERGY = 1e-9
 #: Margin around the geometry's bounding box, relative to its larger side.
 FIELD_MARGIN = 0.18
 
@@ -47,7 +50,12 @@ class Orientation:
 
 def energy_caption(orientation: Orientation) -> str:
     """``E = …`` under a panel (the paper prints the energy below each image)."""
-    text = "E not defined (no spin state)" if orientation.energy is None else f"E = {orientation.energy:.5g}"
+    if orientation.energy is None:
+        text = "E not defined (no spin state)"
+    elif abs(orientation.energy) < ZERO_ENERGY:
+        text = "E = 0 (to round-off)"
+    else:
+        text = f"E = {orientation.energy:.5g}"
     return text + (f"\n{orientation.detail}" if orientation.detail else "")
 
 
@@ -93,13 +101,21 @@ def _wrong(orientation, truth_flipped):
     return np.asarray(orientation.flipped, bool) != np.asarray(truth_flipped, bool)
 
 
+def _title(instance, orientation) -> str:
+    """The panel title: the orientation's label and the share of area (length) it gets wrong."""
+    weights = scoring.face_measures(instance.vertices, instance.faces)
+    wrong = 1.0 - scoring.orientation_accuracy(orientation.flipped, instance.truth_flipped, weights)
+    measure = "length" if instance.dim == 2 else "area"
+    return f"{orientation.label}\n{wrong:.0%} of {measure} wrong"
+
+
 def panels_2d(instance, orientations, *, resolution=FIELD_RESOLUTION) -> list:
     """One :class:`Panel2D` per orientation of a 2D instance with ground truth."""
     panels = []
     for orientation in orientations:
         extent, field = field_2d(instance.vertices, instance.faces, orientation.flipped, resolution=resolution)
         panels.append(Panel2D(
-            title=orientation.label,
+            title=_title(instance, orientation),
             vertices=instance.vertices,
             segments=_oriented(instance.faces, orientation.flipped),
             wrong=_wrong(orientation, instance.truth_flipped),
@@ -113,7 +129,7 @@ def panels_2d(instance, orientations, *, resolution=FIELD_RESOLUTION) -> list:
 def panels_3d(instance, orientations) -> list:
     """One :class:`Panel3D` per orientation of a 3D instance with ground truth."""
     return [Panel3D(
-        title=orientation.label,
+        title=_title(instance, orientation),
         vertices=instance.vertices,
         faces=_oriented(instance.faces, orientation.flipped),
         wrong=_wrong(orientation, instance.truth_flipped),

@@ -191,8 +191,7 @@ def _draw_panel_3d(ax, panel: Panel3D, bounds):
     ax.set_box_aspect(hi - lo)
     ax.view_init(elev=22, azim=-60)
     ax.set_axis_off()
-    share = panel.wrong.mean() if len(panel.wrong) else 0.0
-    ax.set_title(f"{panel.title}\n{share:.0%} of faces wrong", fontsize=9)
+    ax.set_title(panel.title, fontsize=9)
     ax.text2D(0.5, -0.02, panel.caption, transform=ax.transAxes, ha="center", va="top", fontsize=8.5)
 
 

@@ -204,13 +204,19 @@ class CaseResult:
 
 
 def _wrong_parts(instance, optimum_flipped):
-    """Names of the generator's parts mostly wrong in the optimum, aligned to the truth's global sign."""
+    """Names of the generator's open parts mostly wrong in the optimum, aligned to the truth's sign.
+
+    Closed parts are left out: their row of Q is zero, so any orientation of them is optimal and
+    the one brute force returns says nothing about the energy.
+    """
     wrong = np.asarray(optimum_flipped, bool) != instance.truth_flipped
     weights = scoring.face_measures(instance.vertices, instance.faces)
     if np.sum(weights[wrong]) > 0.5 * np.sum(weights):
         wrong = ~wrong  # the energy does not see the global sign: compare up to a global flip
     names = []
     for part in instance.meta.get("parts", []):
+        if part.get("closed"):
+            continue
         start, stop = part["faces"]
         if np.sum(weights[start:stop][wrong[start:stop]]) > 0.5 * np.sum(weights[start:stop]):
             names.append(part["name"])

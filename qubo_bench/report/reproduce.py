@@ -43,6 +43,7 @@ def reproduce_table(results) -> Table:
         rows.append({
             "case": r.case.title,
             "family": r.case.family,
+            "seed": r.seed,
             "dim": r.instance.dim,
             "n": r.n,
             "eps_rel": r.eps_rel,
@@ -166,8 +167,7 @@ def case_orientations(r) -> list:
     inst = r.instance
     return [
         Orientation("input", np.zeros(inst.n_faces, bool), r.energy_input),
-        Orientation("energy optimum", face_flips(patches, r.optimum_spins), r.energy_optimum,
-                    f"accuracy {r.scores['accuracy']:.1%}"),
+        Orientation("energy optimum", face_flips(patches, r.optimum_spins), r.energy_optimum),
         Orientation("truth", inst.truth_flipped.copy(), r.energy_truth),
     ]
 
@@ -181,7 +181,7 @@ def run_reproduce(out_dir, *, quick=False, seeds=None, progress=None) -> dict:
     quick : bool
         The reduced setting (:data:`paper_cases.QUICK_CASES`, :data:`sweep.QUICK_SWEEPS`, 2 seeds).
     seeds : sequence of int, optional
-        Seeds of the sweep (default 8, or 2 when ``quick``).
+        Seeds of the sweep (default 12, or 2 when ``quick``).
     progress : callable, optional
         Called with one line of text per finished step.
 
@@ -193,7 +193,7 @@ def run_reproduce(out_dir, *, quick=False, seeds=None, progress=None) -> dict:
     say = progress or (lambda text: None)
     cases = paper_cases.QUICK_CASES if quick else paper_cases.CASES
     sweeps = sweep.QUICK_SWEEPS if quick else sweep.SWEEPS
-    seeds = list(range(2 if quick else 8)) if seeds is None else list(seeds)
+    seeds = list(range(2 if quick else 12)) if seeds is None else list(seeds)
     solver = paper_cases.exact_solver()
     started = time.perf_counter()
     results = []

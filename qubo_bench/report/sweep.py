@@ -1,8 +1,8 @@
 """Beyond the paper: how often argmin E is the truth, against attachment size and gap width.
 
 Each :class:`Sweep` varies one generator knob over a grid, draws several seeds per value,
-minimizes exhaustively and records whether the optimum equals the truth up to a global flip
-(:func:`qubo_bench.scoring.differs_beyond_global_flip`) and its accuracy.
+minimizes exhaustively and records whether the truth is a minimizer (up to a global flip), whether
+it is the only one, and the accuracy of the minimizer found.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from qubo_bench.energy import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.orientation import face_flips, outward_spins
 from qubo_bench.report.curves_data import Curve, Series
-from qubo_bench.report.paper_cases import brute_force, exact_solver
+from qubo_bench.report.paper_cases import brute_force, exact_solver, spins_of_flips
 from qubo_bench.report.writers import Column, Table
 
 __all__ = ["Sweep", "SWEEPS", "QUICK_SWEEPS", "run_sweep", "sweep_table", "sweep_curve"]
@@ -53,9 +53,9 @@ SWEEPS = (
           "attachment chord / torso height", "attachment size"),
     Sweep("attachments3d", "size", (0.02, 0.04, 0.06, 0.1, 0.15), {"faces": 600, "patches": 4},
           "attachment radius / body diagonal", "attachment size"),
-    Sweep("gaps2d", "gap", (1, 2, 4, 8), {"segments": 64, "pieces": 4},
-          "gap width [segments missing per cut, of 64]", "gap width"),
-    Sweep("gaps3d", "gap", (1, 2, 3), {"faces": 640, "patches": 6},
+    Sweep("gaps2d", "gap", (1, 2, 4, 8), {"segments": 96, "pieces": 8},
+          "gap width [segments missing per cut, of 96]", "gap width"),
+    Sweep("gaps3d", "gap", (1, 2, 3, 4), {"faces": 2560, "patches": 6},
           "gap width [rings of faces deleted per cut]", "gap width"),
 )
 
@@ -68,13 +68,19 @@ QUICK_SWEEPS = (
 
 
 def run_sweep(sweep: Sweep, seeds, *, solver=None) -> list:
-    """One row per (value, seed): n, whether argmin E = truth up to a flip, accuracy of the optimum.
+    """One row per (value, seed): n, whether the truth minimizes E, and the optimum's accuracy.
+
+    "The truth minimizes E" is decided on energies, E(truth) ≤ E* + tolerance
+    (:func:`qubo_bench.scoring.reached_reference`), not on the one minimizer brute force returns:
+    closed parts have zero rows, so their orientation ties and the returned minimizer orients them
+    arbitrarily.
 
     Returns
     -------
     rows : list of dict
-        ``family``, ``knob``, ``value``, ``seed``, ``n``, ``argmin_is_truth``, ``accuracy``,
-        ``accuracy_up_to_flip``.
+        ``family``, ``knob``, ``value``, ``seed``, ``n``, ``truth_is_minimizer``,
+        ``unique_truth`` (the truth and its flip are the only minimizers), ``accuracy`` and
+        ``accuracy_up_to_flip`` of the returned minimizer.
     """
     solver = solver or exact_solver()
     rows = []
@@ -82,14 +88,19 @@ def run_sweep(sweep: Sweep, seeds, *, solver=None) -> list:
         for seed in seeds:
             instance = generate(sweep.family, seed=seed, **{**sweep.params, sweep.knob: value})
             model = assemble_instance(instance)
-            spins, _, _ = brute_force(model.problem, solver)
+            problem = model.problem
+            spins, energy, degeneracy = brute_force(problem, solver)
+            truth_spins, _ = spins_of_flips(model.patches, instance.truth_flipped)
+            minimizer = scoring.reached_reference(problem.energy(truth_spins), energy,
+                                                  scoring.energy_scale(problem.Q))
             spins, _ = outward_spins(instance, model.patches, spins)
             flipped = face_flips(model.patches, spins)
             weights = scoring.face_measures(instance.vertices, instance.faces)
             scores = scoring.ground_truth_scores(flipped, instance.truth_flipped, weights)
             rows.append({
                 "family": sweep.family, "knob": sweep.knob, "value": value, "seed": seed,
-                "n": model.problem.n, "argmin_is_truth": not scores["truth_mismatch"],
+                "n": problem.n, "truth_is_minimizer": bool(minimizer),
+                "unique_truth": bool(minimizer and degeneracy <= 2),
                 "accuracy": scores["accuracy"], "accuracy_up_to_flip": scores["accuracy_up_to_flip"],
             })
     return rows
@@ -104,7 +115,8 @@ def _aggregate(rows):
         out.append({
             "family": family, "knob": knob, "value": value, "seeds": len(group),
             "n": f"{min(r['n'] for r in group)}–{max(r['n'] for r in group)}",
-            "share_truth": float(np.mean([r["argmin_is_truth"] for r in group])),
+            "share_truth": float(np.mean([r["truth_is_minimizer"] for r in group])),
+            "share_unique": float(np.mean([r["unique_truth"] for r in group])),
             "accuracy_up_to_flip": float(np.mean([r["accuracy_up_to_flip"] for r in group])),
             "worst_accuracy_up_to_flip": float(np.min([r["accuracy_up_to_flip"] for r in group])),
         })
@@ -115,11 +127,14 @@ def sweep_table(rows) -> Table:
     """Per (family, knob value): share of seeds with argmin E = truth, and the optimum's accuracy."""
     return Table(
         name="sweep",
-        title="Beyond the paper: share of instances whose energy optimum is the truth (up to a global "
+        title="Beyond the paper: share of instances where the truth minimizes the energy (up to a global "
               "flip), against attachment size and gap width; exhaustive minimization.",
+        notes=["'… uniquely': no other minimizer (a closed part ties: its row of Q is zero). Accuracy is "
+               "that of the minimizer brute force returns, which orients tied closed parts arbitrarily."],
         columns=[Column("family", "family", ""), Column("knob", "knob", ""), Column("value", "value", ".3g"),
                  Column("seeds", "seeds", "d"), Column("n", "n", ""),
-                 Column("share_truth", "argmin E = truth", ".2f"),
+                 Column("share_truth", "truth minimizes E", ".2f"),
+                 Column("share_unique", "… uniquely", ".2f"),
                  Column("accuracy_up_to_flip", "mean acc. (up to flip)", ".3f"),
                  Column("worst_accuracy_up_to_flip", "worst acc. (up to flip)", ".3f")],
         rows=_aggregate(rows),
@@ -142,11 +157,12 @@ def sweep_curve(sweeps, rows, group: str) -> Curve:
     seeds = max((r["seeds"] for r in aggregated), default=0)
     return Curve(
         name=f"sweep_{group.replace(' ', '_')}",
-        title=f"How often argmin E is the truth, against {group}",
+        title=f"How often the truth minimizes E, against {group}",
         xlabel=group + " (see legend for units)",
-        ylabel="share of instances with argmin E = truth",
+        ylabel="share of instances: truth minimizes E",
         series=series,
         xscale="log" if group == "attachment size" else "linear",
         ylim=(-0.03, 1.03),
-        note=f"Exhaustive minimization, up to {seeds} seeds per point; 'truth' means equal up to a global flip.",
+        note=f"Exhaustive minimization, up to {seeds} seeds per point: E(truth) ≤ E* + tolerance (truth up to a "
+             "global flip).",
     )

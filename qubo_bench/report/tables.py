@@ -10,7 +10,7 @@ from qubo_bench import scoring
 from qubo_bench.report.writers import Column, Table
 
 __all__ = ["summary", "per_instance", "per_solver_instance", "campaign_instances", "campaign_solvers",
-           "environments", "json_key"]
+           "environments", "json_key", "accuracy_by_method", "orienter_acceptance"]
 
 SUMMARY_HEADERS = {
     "family": Column("family", "family", ""),
@@ -213,4 +213,58 @@ def environments(environments_by_id) -> Table:
                  Column("platform", "platform", ""), Column("machine", "machine", ""),
                  Column("packages", "packages", "")],
         rows=rows,
+    )
+
+
+# ---------------------------------------------------------------- accuracy per method
+
+
+ACCURACY_COLUMNS = [
+    Column("family", "family", ""), Column("orienter", "method", ""), Column("runs", "runs", "d"),
+    Column("errors", "errors", "d"), Column("mean", "mean acc.", ".3f"), Column("worst", "worst acc.", ".3f"),
+    Column("mean_up_to_flip", "mean acc. (up to flip)", ".3f"),
+    Column("worst_up_to_flip", "worst acc. (up to flip)", ".3f"), Column("mean_time", "mean time [s]", ".3g"),
+]
+
+
+def accuracy_by_method(runs) -> Table:
+    """Ground-truth accuracy (mean and worst case) per family and method, from the campaign's runs.
+
+    Every solver and orienter run with a ground-truth score counts; the aggregation is
+    :func:`qubo_bench.orienters.evaluate.accuracy_table`.
+    """
+    from qubo_bench.orienters.evaluate import accuracy_table
+
+    rows = [{"family": r.get("family"), "orienter": r["solver"], "wall_time": r.get("wall_time"),
+             "status": "ok" if r.get("status") in scoring.SOLUTION_STATUSES and r.get("accuracy") is not None
+             else "error", "accuracy": r.get("accuracy"), "accuracy_up_to_flip": r.get("accuracy_up_to_flip")}
+            for r in runs if r.get("status") != "skipped"]
+    rows = [r for r in rows if r["status"] == "ok" or r["accuracy"] is None]
+    return Table(
+        name="accuracy_by_method",
+        title="Ground-truth accuracy per family and method in the campaign (area-weighted; mean and worst "
+              "case over runs; errors: runs without a scored solution).",
+        columns=ACCURACY_COLUMNS,
+        rows=sorted(accuracy_table(rows), key=lambda r: (str(r["family"]), r["orienter"])),
+    )
+
+
+def orienter_acceptance(rows) -> Table:
+    """Issue 7's table: accuracy of the Dirichlet energy, the sign-aware energy and the baselines.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`qubo_bench.orienters.evaluate.evaluate_orienters` rows.
+    """
+    from qubo_bench.orienters.evaluate import accuracy_table
+
+    seeds = sorted({r["seed"] for r in rows})
+    return Table(
+        name="orienters",
+        title=f"Orienters on every generated family (seeds {seeds[0]}–{seeds[-1]}): the Dirichlet energy with "
+              "an exact solver, the sign-aware energy (Dirichlet + ray visibility), and the baselines "
+              "trimesh, libigl and ray visibility.",
+        columns=ACCURACY_COLUMNS,
+        rows=accuracy_table(rows),
     )
