@@ -135,18 +135,35 @@ def _summary_lines(results: Results, summary_rows) -> list:
         if bad:
             lines.append("- The energy optimum itself differs from the truth by more than a global flip on "
                          "a share of the instances of: " + ", ".join(bad) + ". No solver can fix that: it is "
-                         "the Dirichlet energy's error (MATH.md §9), not the search's.")
+                         "the Dirichlet energy's own error (MATH.md §8–§9), not the search's.")
         if good:
             lines.append("- argmin E equals the truth (up to a global flip) on every instance of: "
                          + ", ".join(good) + ".")
+    kinds = {run["solver"]: run.get("kind", "solver") for run in results.runs}
     by_solver = {}
     for row in summary_rows:
         if row.get("success_rate") is not None and not math.isnan(row["success_rate"]):
             by_solver.setdefault(row["solver"], []).append(row["success_rate"])
-    if by_solver:
-        ranked = sorted(by_solver.items(), key=lambda kv: -sum(kv[1]) / len(kv[1]))
-        lines.append("- Mean success probability over families: " + ", ".join(
-            f"{s} {sum(v) / len(v):.2f}" for s, v in ranked) + ".")
+    for kind, what in (("solver", "QUBO solvers"), ("orienter", "orienters (their output scored on the energy)")):
+        ranked = sorted(((s, v) for s, v in by_solver.items() if kinds.get(s, "solver") == kind),
+                        key=lambda kv: -sum(kv[1]) / len(kv[1]))
+        if ranked:
+            lines.append(f"- Mean over families of the share of runs reaching E*, {what}: " + ", ".join(
+                f"{s.split('[', 1)[0]} {sum(v) / len(v):.2f}" for s, v in ranked) + ".")
+    best = {}
+    for row in summary_rows:
+        accuracy = row.get("accuracy")
+        if accuracy is not None and not math.isnan(accuracy):
+            if row["family"] not in best or accuracy > best[row["family"]][1]:
+                best[row["family"]] = (row["solver"], accuracy)
+    if best:
+        lines.append("- Highest mean ground-truth accuracy per family: " + "; ".join(
+            f"{family} {solver.split('[', 1)[0]} ({accuracy:.3f})" for family, (solver, accuracy) in sorted(best.items()))
+            + ".")
+    finished = [run["finished_at"] for run in results.runs if run.get("finished_at")]
+    if finished:
+        lines.append(f"- Runs recorded over {max(finished) - min(finished):.0f} s of wall time (first to last "
+                     "finished run).")
     return lines
 
 
@@ -226,7 +243,7 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
             gallery_lines += [f"### {entry['title']}", "", entry["caption"], "", f"![{entry['title']}]({png})", ""]
 
     lines = ["# qubo-bench report", "", f"Results store: `{os.path.basename(db)}`. Regenerate with "
-             f"`qubo-bench report --db {os.path.basename(db)} -o {os.path.basename(os.path.normpath(out_dir))}`.",
+             f"`qubo-bench report --db {db} -o {out_dir}`.",
              "", "## Summary", ""]
     lines += _summary_lines(results, summary.rows)
     lines += ["", "### Per family and solver", "", to_markdown(summary),

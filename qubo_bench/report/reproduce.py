@@ -239,7 +239,7 @@ def run_reproduce(out_dir, *, quick=False, seeds=None, progress=None) -> dict:
         "with ground truth, assembled with the boundary method (ε = 1e-3 of the bounding-box diagonal, "
         "MATH.md §5) and minimized by exhaustive search, as in the paper.",
         "",
-        f"Regenerate with `qubo-bench reproduce -o {os.path.basename(os.path.normpath(out_dir))}"
+        f"Regenerate with `qubo-bench reproduce -o {out_dir}"
         f"{' --quick' if quick else ''}` ({elapsed:.0f} s on this machine).",
         "",
         "## Summary",
