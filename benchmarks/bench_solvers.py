@@ -179,20 +179,43 @@ def bench_neal(args) -> None:
 # --------------------------------------------------------------------------- harness overhead
 
 
+class _CachedSolver:
+    """Returns a precomputed result at once: isolates what the harness itself costs."""
+
+    name = "cached"
+
+    def __init__(self, result):
+        self.result = result
+
+    def solve(self, problem, *, time_limit=None, seed=None):
+        return self.result
+
+
 def bench_overhead(args) -> None:
-    header("harness overhead, n = 1000 dense (median of repeats, interleaved)")
+    header("harness overhead, n = 1000 dense")
     problem = random_problem(1000, seed=3)
     rows = []
     for solver in (SpectralSolver(), NealSolver(num_reads=4, num_sweeps=100)):
         solver.warm_up()
-        solver.solve(problem, seed=0)
+        cached = _CachedSolver(solver.solve(problem, seed=0))
+        # The harness's own work (checks, energy recomputation, result copy), measured alone.
+        # Noise from other jobs only adds time, so the minimum over many runs is the estimate.
+        costs = []
+        for _ in range(201):
+            start = time.perf_counter()
+            run(cached, problem, seed=0)
+            costs.append(time.perf_counter() - start)
+        cost, cost_median = min(costs), statistics.median(costs)
         bare, wrapped = [], []
-        for _ in range(args.overhead_repeats):
+        for _ in range(args.overhead_repeats):  # interleaved, so load changes hit both alike
             bare.append(median_time(lambda: solver.solve(problem, seed=0), 1))
             wrapped.append(median_time(lambda: run(solver, problem, seed=0), 1))
         b, w = statistics.median(bare), statistics.median(wrapped)
-        rows.append({"solver": solver.label, "bare_s": b, "harness_s": w, "overhead": w / b - 1.0})
-        print(f"{solver.label:30s} bare {b:8.4f} s  harness {w:8.4f} s  overhead {100 * (w / b - 1):+6.2f} %", flush=True)
+        rows.append({"solver": solver.label, "bare_s": b, "harness_s": w, "harness_cost_s": cost,
+                     "harness_cost_median_s": cost_median, "overhead": cost / b, "overhead_end_to_end": w / b - 1.0})
+        print(f"{solver.label:34s} bare {b:8.4f} s  via harness {w:8.4f} s (end to end {100 * (w / b - 1):+6.2f} %, "
+              f"noisy)  harness's own work {cost * 1e3:.2f} ms (min of 201; median {cost_median * 1e3:.2f} ms) = "
+              f"{100 * cost / b:.2f} % ({100 * cost_median / b:.2f} % by the median) of the bare call", flush=True)
     RESULTS["harness_overhead"] = rows
 
 

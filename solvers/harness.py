@@ -24,8 +24,7 @@ __all__ = ["run", "energy_tolerance"]
 
 def energy_tolerance(problem: IsingProblem) -> float:
     """Absolute tolerance for comparing two evaluations of the same energy (1e-9 of the scale)."""
-    scale = float(np.abs(problem.Q).sum() + np.abs(problem.h).sum() + abs(problem.offset))
-    return 1e-9 * max(1.0, scale)
+    return 1e-9 * max(1.0, problem.energy_scale)
 
 
 def _label(solver) -> str:

@@ -7,6 +7,7 @@ uses it to recompute every solver's energy from the problem.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -105,6 +106,11 @@ class IsingProblem:
     @property
     def n(self) -> int:
         return int(self.Q.shape[0])
+
+    @functools.cached_property
+    def energy_scale(self) -> float:
+        """Σ|Q_ij| + Σ|h_i| + |offset|: bounds |E(s)|, the scale of float errors in energies."""
+        return float(np.abs(self.Q).sum() + np.abs(self.h).sum() + abs(self.offset))
 
     @property
     def has_linear(self) -> bool:

@@ -97,3 +97,15 @@ def test_geometry_options_only_for_geometry(files):
     _, paths = files
     with pytest.raises(InputError, match="geometry only"):
         load_problem(paths["bqm"], eps=1e-3)
+
+
+def test_geometry_is_assembled_with_the_defaults(tmp_path):
+    generators = pytest.importorskip("qubo_bench.generators")
+    from qubo_bench.instance import save_instance
+
+    instance = generators.generate("random2d", seed=0)
+    path = tmp_path / "instance.npz"
+    save_instance(instance, path)
+    problem = load_problem(path)
+    assert problem.n >= 1 and np.allclose(problem.Q, problem.Q.T)
+    assert not problem.has_linear  # the Dirichlet energy is sᵀQs
