@@ -67,3 +67,43 @@ def test_sigkill_then_resume_gives_exact_rows(tmp_path):
         seeds = conn.execute("SELECT COUNT(DISTINCT instance_key || ':' || seed) FROM runs").fetchone()[0]
     assert count == distinct == seeds == TOTAL
     assert statuses == {"ok"}
+
+
+def _children(pid):
+    """Child processes of ``pid``, whichever of its threads started them."""
+    children = []
+    try:
+        for tid in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{tid}/children") as handle:
+                children += [int(c) for c in handle.read().split()]
+    except OSError:
+        pass
+    return children
+
+
+def test_worker_exits_when_the_campaign_is_killed(tmp_path):
+    campaign = tmp_path / "hang.toml"
+    campaign.write_text(CAMPAIGN.replace("InstantSolver", "HangingSolver").replace("params = { delay = 0.04 }", "")
+                        .replace("time_limit = 5", "time_limit = 60"))
+    proc = _start(campaign, tmp_path / "hang.sqlite")
+    deadline = time.monotonic() + 60
+    workers = []
+    while not workers and time.monotonic() < deadline:
+        workers = _children(proc.pid)
+        time.sleep(0.05)
+    assert workers, "no worker process started"
+    time.sleep(0.5)  # the worker is now inside the hanging solver
+    os.kill(proc.pid, signal.SIGKILL)  # the campaign only, not its worker
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while any(os.path.exists(f"/proc/{w}") and _state(w) != "Z" for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(os.path.exists(f"/proc/{w}") and _state(w) != "Z" for w in workers)
+
+
+def _state(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as handle:
+            return handle.read().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return "gone"

@@ -102,6 +102,12 @@ def test_rows_carry_results_and_environment(faults_db):
     assert env["packages"]["numpy"] and env["machine"]["cpu_count"] >= 1
     assert all(r["environment_id"] == env["environment_id"] for r in runs if r["status"] != "skipped")
     assert {i["n"] for i in instances.values()} == {3, 6}
+    with ResultStore(db) as store:
+        references = store.reference_optima()
+    assert set(references) == set(instances)
+    for key, ref in references.items():
+        best = min(r["energy"] for r in descent if r["instance_key"] == key)
+        assert ref["energy"] == best and ref["proven"] is False and ref["solver"] == "descent"
     # The schema itself forbids duplicate run keys.
     with sqlite3.connect(db) as conn, pytest.raises(sqlite3.IntegrityError):
         conn.execute("INSERT INTO runs (run_key, instance_key, kind, solver, status) VALUES (?, 'x', 'solver', 's', 'ok')",

@@ -222,6 +222,9 @@ class CampaignOutcome:
         Wall time of the session, seconds.
     prepare_time : float
         Part of it spent building the instances.
+    run_keys : set
+        Keys of every run the campaign defines (its rows may have been stored by another
+        campaign with the same runs).
     """
 
     total: int = 0
@@ -231,6 +234,7 @@ class CampaignOutcome:
     statuses: dict = None
     elapsed: float = 0.0
     prepare_time: float = 0.0
+    run_keys: set = None
 
 
 def _orienter_dims(spec) -> tuple | None:
@@ -317,7 +321,8 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
     prepare_time = time.monotonic() - began
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
-    outcome = CampaignOutcome(total=len(plan), statuses={}, prepare_time=prepare_time)
+    outcome = CampaignOutcome(total=len(plan), statuses={}, prepare_time=prepare_time,
+                              run_keys={task["run_key"] for task, _ in plan})
     tasks = []
     seen = set()
     for task, reason in plan:
@@ -343,5 +348,13 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
             bar.update()
     finally:
         bar.close()
+    store.record_references(reference_optima_of(store, campaign.references))
     outcome.elapsed = time.monotonic() - began
     return outcome
+
+
+def reference_optima_of(store, references=None) -> dict:
+    """Reference optimum of every instance in ``store`` (:func:`qubo_bench.scoring.reference_optima`)."""
+    from qubo_bench.scoring import reference_optima
+
+    return reference_optima(store.runs(), store.instances(), references)

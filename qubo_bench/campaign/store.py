@@ -6,7 +6,9 @@ SIGKILL) leaves every committed run intact and never a duplicate; running the ca
 skips the runs already stored (resume). Only the campaign's main process writes.
 
 Tables: ``runs`` (one row per run), ``instances`` (one row per instance key), ``environments``
-(package versions and machine information, referenced by each run).
+(package versions and machine information, referenced by each run), and ``reference_optima``
+(each instance's E* and whether it is proven: derived from the runs, rewritten after each
+campaign).
 """
 
 from __future__ import annotations
@@ -61,6 +63,10 @@ CREATE TABLE IF NOT EXISTS runs (
     accuracy_up_to_flip REAL, truth_mismatch INTEGER, environment_id TEXT, finished_at REAL
 );
 CREATE INDEX IF NOT EXISTS runs_by_instance ON runs (instance_key);
+CREATE TABLE IF NOT EXISTS reference_optima (
+    instance_key TEXT PRIMARY KEY,
+    energy REAL, proven INTEGER, run_key TEXT, solver TEXT, updated_at REAL
+);
 """
 
 #: Packages whose versions are recorded with every run.
@@ -201,7 +207,34 @@ class ResultStore:
         row.setdefault("finished_at", time.time())
         return self._insert("runs", RUN_COLUMNS, row)
 
+    def record_references(self, optima: dict) -> None:
+        """Replace the stored reference optima (derived data, rewritten after each campaign).
+
+        Parameters
+        ----------
+        optima : dict
+            ``instance_key -> scoring.Reference``.
+        """
+        now = time.time()
+        with self._conn:
+            self._conn.execute("BEGIN IMMEDIATE")
+            self._conn.execute("DELETE FROM reference_optima")
+            self._conn.executemany(
+                "INSERT INTO reference_optima (instance_key, energy, proven, run_key, solver, updated_at) "
+                "VALUES (?, ?, ?, ?, ?, ?)",
+                [(key, ref.energy, int(ref.proven), ref.run_key, ref.solver, now) for key, ref in optima.items()],
+            )
+
     # -------------------------------------------------------------------------- reading
+
+    def reference_optima(self) -> dict:
+        """``instance_key -> {energy, proven, run_key, solver, updated_at}`` as last stored."""
+        result = {}
+        for r in self._conn.execute("SELECT * FROM reference_optima"):
+            row = dict(r)
+            row["proven"] = bool(row["proven"])
+            result[row.pop("instance_key")] = row
+        return result
 
     def finished_run_keys(self) -> set:
         """Keys of every stored run (these are skipped when a campaign resumes)."""

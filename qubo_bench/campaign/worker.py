@@ -214,7 +214,23 @@ def _error_row(exc: BaseException) -> dict:
             "info": {"traceback": traceback.format_exc()[-4000:]}}
 
 
+def _exit_with_parent(interval: float = 1.0) -> None:
+    """Exit when the parent process dies, even in the middle of a run (no orphaned workers)."""
+    import threading
+
+    parent = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(interval)
+            if os.getppid() != parent:
+                os._exit(3)
+
+    threading.Thread(target=watch, daemon=True, name="parent-watchdog").start()
+
+
 def main() -> None:
+    _exit_with_parent()
     protocol_out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # anything printed by solvers goes to stderr, never into the protocol
     sys.stdout = sys.stderr

@@ -56,7 +56,7 @@ def run(args) -> int:
         return 0
     with ResultStore(args.db) as store:
         outcome = run_campaign(campaign, store, executor, progress=not args.quiet)
-        runs = store.runs(campaign=campaign.name)
+        runs = [r for r in store.runs() if r["run_key"] in outcome.run_keys]
         instances = store.instances()
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
     line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "
