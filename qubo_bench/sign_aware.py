@@ -1,8 +1,10 @@
-"""A sign-aware energy: the Dirichlet energy plus a linear ray-visibility field, still a QUBO.
+"""Sign-aware energies: the Dirichlet energy plus a term that sees inside from outside, still QUBOs.
 
 The Dirichlet energy has E(s) = E(−s) and cannot tell inside from outside (MATH.md §1, §9). This
-module adds a linear term that can, from the visibility votes of the patches
-(:func:`qubo_bench.orienters.ray_visibility.visibility_votes`)::
+module adds two terms that can.
+
+**Visibility field** (``dirichlet+rays``, the recommended one). A linear term from the visibility
+votes of the patches (:func:`qubo_bench.orienters.ray_visibility.visibility_votes`)::
 
     E_λ(s) = sᵀQs + hᵀs,   h_i = −λ · v_i · r_i,   r_i = Σ_{j≠i} |Q_ij|
 
@@ -23,6 +25,19 @@ module adds a linear term that can, from the visibility votes of the patches
 Only inside-out evidence is penalized: rays that escape from a patch's back. Overlapping parts
 (w = 2 where a hand-made model's pieces interpenetrate) see no outside from their buried parts and
 are not pushed either way, which is the caution of MATH.md §9 about priors of the form w ∈ [0, 1].
+
+**Winding prior** (``dirichlet+winding``, for comparison). A quadratic term in the winding number
+w_s = Σ_i s_i w_i, averaged over P points drawn uniformly in the bounding box (padded by 10 %)::
+
+    E_μ(s) = sᵀQs + μ·ρ·(1/P) Σ_p w_s(p)·(w_s(p) − 2) = sᵀQs + μ·ρ·(sᵀMs − 2·mᵀs)
+    M_ij = (1/P) Σ_p w_i(p) w_j(p),   m_i = (1/P) Σ_p w_i(p),   ρ = Σ_i r_i / Σ_i (Σ_{j≠i}|M_ij| + 2|m_i|)
+
+f(w) = w(w − 2) is −1 at w = 1 (inside), 0 at w = 0 (outside) **and at w = 2** (an overlap), and +3
+at w = −1 (inside-out). Unlike ∫ w(w − 1), which MATH.md §9 measured to prefer flipping a
+half-inserted attachment, it does not penalize overlaps. ρ matches the term's total coupling mass
+to the Dirichlet energy's (1 when Q has no off-diagonal mass), so μ = 1 (the default) weighs them
+equally. Its pull on a patch grows with the volume the patch winds around, so it is weak on small
+attachments; the measurements are in docs/orient.md.
 """
 
 from __future__ import annotations
@@ -31,9 +46,16 @@ import numpy as np
 
 from solvers.problem import IsingProblem
 
-__all__ = ["DEFAULT_LAMBDA", "coupling_mass", "visibility_field", "sign_aware_problem"]
+__all__ = [
+    "DEFAULT_LAMBDA", "DEFAULT_MU", "DEFAULT_PRIOR_POINTS", "coupling_mass", "visibility_field",
+    "sign_aware_problem", "winding_moments", "winding_prior_problem",
+]
 
 DEFAULT_LAMBDA = 4.0
+DEFAULT_MU = 1.0
+DEFAULT_PRIOR_POINTS = 4096
+#: Padding of the sampling box of the winding prior, relative to the bounding box's extent.
+PRIOR_BOX_PADDING = 0.1
 
 
 def coupling_mass(Q) -> np.ndarray:
@@ -83,3 +105,56 @@ def sign_aware_problem(problem: IsingProblem, votes, lam: float = DEFAULT_LAMBDA
     h = problem.h + visibility_field(problem.Q, votes, lam)
     meta = dict(problem.meta, energy="dirichlet+rays", lam=float(lam))
     return IsingProblem(problem.Q, h, problem.offset, problem.name, meta)
+
+
+def winding_moments(vertices, oriented_faces, face_patch, n_patches, *, n_points=DEFAULT_PRIOR_POINTS, seed=None):
+    """Sample moments of the patches' winding numbers over the padded bounding box.
+
+    Parameters
+    ----------
+    vertices : (V, d) float
+    oriented_faces : (F, d) int
+        Faces consistent within each patch (``Patches.oriented_faces``).
+    face_patch : (F,) int
+    n_patches : int
+    n_points : int
+        Uniform sample points P.
+    seed : int, optional
+
+    Returns
+    -------
+    M : (n, n) float64
+        (1/P) Σ_p w_i(p) w_j(p).
+    m : (n,) float64
+        (1/P) Σ_p w_i(p).
+    """
+    from assembly.winding import winding_numbers
+
+    vertices = np.asarray(vertices, dtype=np.float64)
+    faces = np.asarray(oriented_faces, dtype=np.int64)
+    face_patch = np.asarray(face_patch, dtype=np.int64)
+    if int(n_points) < 1:
+        raise ValueError(f"n_points must be at least 1, got {n_points}")
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    pad = PRIOR_BOX_PADDING * (high - low)
+    points = np.random.default_rng(seed).uniform(low - pad, high + pad, size=(int(n_points), vertices.shape[1]))
+    W = np.zeros((int(n_patches), len(points)))  # (n, P) winding number of each patch alone
+    for i in range(int(n_patches)):
+        mine = faces[face_patch == i]
+        if len(mine):
+            W[i] = winding_numbers(vertices, mine, points)
+    return W @ W.T / len(points), W.mean(axis=1)
+
+
+def winding_prior_problem(problem: IsingProblem, M, m, mu: float = DEFAULT_MU) -> IsingProblem:
+    """``problem`` plus μ·ρ·(sᵀMs − 2·mᵀs), the winding prior of the module docstring."""
+    if not mu >= 0.0:
+        raise ValueError(f"mu must be non-negative, got {mu}")
+    M = np.asarray(M, dtype=np.float64)
+    m = np.asarray(m, dtype=np.float64)
+    prior_mass = float((coupling_mass(M) + 2.0 * np.abs(m)).sum())
+    dirichlet_mass = float(coupling_mass(problem.Q).sum())
+    rho = dirichlet_mass / prior_mass if dirichlet_mass > 0.0 and prior_mass > 0.0 else 1.0
+    weight = float(mu) * rho
+    meta = dict(problem.meta, energy="dirichlet+winding", mu=float(mu), rho=rho)
+    return IsingProblem(problem.Q + weight * M, problem.h - 2.0 * weight * m, problem.offset, problem.name, meta)

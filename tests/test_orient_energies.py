@@ -7,9 +7,11 @@ import pytest
 
 from qubo_bench.generators import generate
 from qubo_bench.orienters import get_orienter
-from qubo_bench.orienters.evaluate import accuracy_table, evaluate_orienters
+from qubo_bench.orienters.evaluate import DEFAULT_ORIENTERS, accuracy_table, evaluate_orienters
 from qubo_bench.scoring import face_measures, orientation_accuracy
-from qubo_bench.sign_aware import coupling_mass, sign_aware_problem, visibility_field
+from qubo_bench.sign_aware import (
+    coupling_mass, sign_aware_problem, visibility_field, winding_moments, winding_prior_problem,
+)
 from solvers.problem import IsingProblem
 
 
@@ -81,8 +83,7 @@ def test_accuracy_table_mean_and_worst():
 
 def test_evaluation_rows_cover_every_orienter():
     rows = evaluate_orienters(["gaps2d"], [0])
-    labels = {row["orienter"] for row in rows}
-    assert labels == {"dirichlet/exhaustive", "dirichlet+rays/exhaustive", "trimesh", "igl", "rays"} or "igl" not in labels
+    assert [row["orienter"] for row in rows] == [label for label, _, _ in DEFAULT_ORIENTERS]
     for row in rows:
         assert row["status"] == "ok" or row["orienter"] == "igl", row["error"]
         assert 0.0 <= row["accuracy"] <= 1.0 or row["status"] != "ok"
@@ -113,4 +114,47 @@ def test_sign_aware_energy_accepts_overlaps():
     instance = body_with_half_inserted_tubes()
     result = get_orienter("dirichlet+rays").orient(instance, seed=0)
     assert result.info["n_patches"] == 3
+    assert accuracy(instance, result.flipped) == 1.0
+
+
+def test_winding_moments_of_a_closed_sphere():
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(2)
+    M, m = winding_moments(sphere.vertices, sphere.faces, np.zeros(len(sphere.faces), np.int64), 1,
+                           n_points=4000, seed=0)
+    inside = sphere.volume / 2.4**3  # share of the padded box inside: w = 1 there, 0 outside
+    assert m[0] == pytest.approx(inside, abs=0.03)
+    assert M[0, 0] == pytest.approx(m[0], abs=1e-3)  # w² = w for an indicator
+
+
+def test_winding_prior_is_the_sampled_integral_of_w_times_w_minus_2():
+    rng = np.random.default_rng(0)
+    W = rng.normal(size=(3, 50))  # per-patch winding numbers at 50 points
+    M, m = W @ W.T / 50, W.mean(axis=1)
+    Q = np.zeros((3, 3))
+    problem = winding_prior_problem(IsingProblem(Q), M, m, mu=1.0)  # ρ = 1: Q has no coupling mass
+    for s in ([1, 1, 1], [1, -1, 1], [-1, -1, 1]):
+        w = np.asarray(s) @ W
+        assert problem.energy(np.asarray(s)) == pytest.approx(np.mean(w * (w - 2.0)))
+
+
+def test_winding_prior_does_not_penalize_overlaps():
+    def prior(W):
+        return winding_prior_problem(IsingProblem(np.zeros((2, 2))), W @ W.T / W.shape[1], W.mean(axis=1))
+
+    # patch 0 a body, patch 1 an attachment half inside it: points in the overlap (w = 2), in the
+    # body only, and in the attachment's outer half
+    half_inserted = prior(np.array([[1.0, 1.0, 0.0], [1.0, 0.0, 1.0]]))
+    assert half_inserted.energy(np.array([1, 1])) == pytest.approx(-2 / 3)  # f(2) = 0, f(1) = −1
+    assert half_inserted.energy(np.array([1, 1])) < half_inserted.energy(np.array([1, -1]))
+    # an attachment buried entirely inside the body is not pushed either way
+    buried = prior(np.array([[1.0, 1.0], [1.0, 0.0]]))
+    assert buried.energy(np.array([1, 1])) == pytest.approx(buried.energy(np.array([1, -1])))
+
+
+def test_winding_prior_orienter_restores_gaps():
+    instance = generate("gaps2d", seed=3)
+    result = get_orienter("dirichlet+winding").orient(instance, seed=0)
+    assert result.info["global_sign"] == "energy (winding prior)"
     assert accuracy(instance, result.flipped) == 1.0

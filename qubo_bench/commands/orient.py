@@ -9,11 +9,10 @@ import time
 import numpy as np
 
 from qubo_bench.errors import InputError
+from qubo_bench.orienters.energy import ENERGIES
 
 NAME = "orient"
 HELP = "orient the facets of a mesh or polyline (Dirichlet energy, sign-aware energy or a baseline) and write it"
-
-ENERGIES = ("dirichlet", "dirichlet+rays")
 BASELINES = ("trimesh", "igl", "rays")
 #: Inputs with at least this many faces print each stage as it starts (to stderr).
 LARGE_INPUT_FACES = 20000
@@ -29,6 +28,7 @@ def add_arguments(parser) -> None:
                         help="solver parameter, repeatable (as for 'qubo-bench solve')")
     parser.add_argument("--eps", type=float, default=None, help="softening length relative to the bounding-box diagonal")
     parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 4)")
+    parser.add_argument("--mu", type=float, default=None, help="prior weight μ of the dirichlet+winding energy (default 1)")
     parser.add_argument("--time-limit", type=float, default=None, help="solver time limit in seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed for the solver and the rays (default 0)")
     parser.add_argument(
@@ -55,6 +55,10 @@ def _orienter(args):
         if args.energy != "dirichlet+rays":
             raise InputError("--lam applies to --energy dirichlet+rays only")
         params["lam"] = args.lam
+    if args.mu is not None:
+        if args.energy != "dirichlet+winding":
+            raise InputError("--mu applies to --energy dirichlet+winding only")
+        params["mu"] = args.mu
     return get_orienter(args.energy, **params)
 
 

@@ -12,25 +12,27 @@ import numpy as np
 
 from qubo_bench.errors import InputError
 from qubo_bench.orienters.base import Orienter
-from qubo_bench.sign_aware import DEFAULT_LAMBDA
+from qubo_bench.sign_aware import DEFAULT_LAMBDA, DEFAULT_MU, DEFAULT_PRIOR_POINTS
 
-__all__ = ["orient_by_energy", "DirichletOrienter", "SignAwareOrienter", "ENERGIES"]
+__all__ = ["orient_by_energy", "DirichletOrienter", "SignAwareOrienter", "WindingPriorOrienter", "ENERGIES"]
 
-ENERGIES = ("dirichlet", "dirichlet+rays")
+ENERGIES = ("dirichlet", "dirichlet+rays", "dirichlet+winding")
 
 
 def orient_by_energy(
     instance, *, energy="dirichlet", solver="exhaustive", solver_params=None, eps=None, method="boundary",
-    lam=DEFAULT_LAMBDA, rays_per_patch=64, time_limit=None, seed=None, progress=None,
+    lam=DEFAULT_LAMBDA, rays_per_patch=64, mu=DEFAULT_MU, n_points=DEFAULT_PRIOR_POINTS, time_limit=None,
+    seed=None, progress=None,
 ):
     """Orient ``instance`` by minimizing an energy over patch signs.
 
     Parameters
     ----------
     instance : Instance
-    energy : {"dirichlet", "dirichlet+rays"}
+    energy : {"dirichlet", "dirichlet+rays", "dirichlet+winding"}
         The Dirichlet energy alone (its global sign is then chosen by the winding number), or
-        with the visibility field of :mod:`qubo_bench.sign_aware` (which sets the sign itself).
+        with the visibility field or the winding prior of :mod:`qubo_bench.sign_aware` (which set
+        the sign themselves).
     solver : str
         A registered QUBO solver.
     solver_params : dict, optional
@@ -43,6 +45,10 @@ def orient_by_energy(
         λ of the sign-aware energy.
     rays_per_patch : int
         Rays per patch for the visibility votes.
+    mu : float
+        μ of the winding prior.
+    n_points : int
+        Sample points of the winding prior.
     time_limit : float, optional
         Solver time limit in seconds.
     seed : int, optional
@@ -59,7 +65,7 @@ def orient_by_energy(
     """
     from qubo_bench.energy import assemble_instance
     from qubo_bench.orientation import face_flips, outward_spins
-    from qubo_bench.sign_aware import sign_aware_problem
+    from qubo_bench.sign_aware import sign_aware_problem, winding_moments, winding_prior_problem
     from solvers.harness import run as run_solver
     from solvers.registry import make_solver
 
@@ -92,6 +98,12 @@ def orient_by_energy(
         )
         problem = sign_aware_problem(problem, votes, lam)
         lap("rays")
+    elif energy == "dirichlet+winding":
+        note(f"sampling winding numbers of {patches.n_patches} patches at {n_points} points")
+        M, m = winding_moments(instance.vertices, patches.oriented_faces, patches.face_patch, patches.n_patches,
+                               n_points=n_points, seed=seed)
+        problem = winding_prior_problem(problem, M, m, mu)
+        lap("prior")
     qubo_solver = make_solver(solver, **(solver_params or {}))
     note(f"solving {patches.n_patches} patches with {solver}")
     result = run_solver(qubo_solver, problem, time_limit=time_limit, seed=seed)
@@ -110,7 +122,7 @@ def orient_by_energy(
         global_sign = "winding number"
     else:
         sign_info = {}
-        global_sign = "energy (visibility field)"
+        global_sign = f"energy ({'visibility field' if energy == 'dirichlet+rays' else 'winding prior'})"
     flipped = face_flips(patches, spins)
     lap("sign")
     info = {
@@ -186,3 +198,31 @@ class SignAwareOrienter(DirichletOrienter):
 
     def _energy_params(self) -> dict:
         return {"lam": self.lam, "rays_per_patch": self.rays_per_patch}
+
+
+class WindingPriorOrienter(DirichletOrienter):
+    """The Dirichlet energy plus the overlap-accepting winding prior μ·ρ·∫ w(w − 2) of
+    :mod:`qubo_bench.sign_aware` (for comparison with ``dirichlet+rays``).
+
+    Parameters
+    ----------
+    solver, solver_params, eps, method, time_limit
+        As for :class:`DirichletOrienter`.
+    mu : float
+        μ, the weight of the prior relative to the Dirichlet energy's coupling mass (default 1).
+    n_points : int
+        Uniform sample points in the padded bounding box.
+    """
+
+    name = "dirichlet+winding"
+    energy = "dirichlet+winding"
+
+    def __init__(self, solver: str = "exhaustive", solver_params: dict | None = None, eps: float | None = None,
+                 method: str = "boundary", time_limit: float | None = None, mu: float = DEFAULT_MU,
+                 n_points: int = DEFAULT_PRIOR_POINTS):
+        super().__init__(solver=solver, solver_params=solver_params, eps=eps, method=method, time_limit=time_limit)
+        self.mu = float(mu)
+        self.n_points = int(n_points)
+
+    def _energy_params(self) -> dict:
+        return {"mu": self.mu, "n_points": self.n_points}

@@ -22,11 +22,12 @@ __all__ = [
     "evaluate_orienters", "accuracy_table", "real_mesh_agreement",
 ]
 
-#: (label, orienter name, parameters): the Dirichlet energy with an exact solver, the sign-aware
-#: energy with the same solver, and the three baselines.
+#: (label, orienter name, parameters): the Dirichlet energy with an exact solver, the two
+#: sign-aware energies with the same solver, and the three baselines.
 DEFAULT_ORIENTERS = [
     ("dirichlet/exhaustive", "dirichlet", {"solver": "exhaustive"}),
     ("dirichlet+rays/exhaustive", "dirichlet+rays", {"solver": "exhaustive"}),
+    ("dirichlet+winding/exhaustive", "dirichlet+winding", {"solver": "exhaustive"}),
     ("trimesh", "trimesh", {}),
     ("igl", "igl", {}),
     ("rays", "rays", {}),
