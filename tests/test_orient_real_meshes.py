@@ -10,7 +10,7 @@ from qubo_bench.patches import extract_patches
 from qubo_bench.real_meshes import REAL_MESHES, available_real_meshes, load_real_mesh, real_mesh_path
 from qubo_bench.scoring import accuracy_up_to_flip, face_measures
 
-SMALL = [name for name in available_real_meshes() if name.startswith(("compas/", "pyvista/"))]
+INSTALLED = available_real_meshes()
 
 
 def test_unknown_real_mesh_is_an_input_error():
@@ -18,8 +18,8 @@ def test_unknown_real_mesh_is_an_input_error():
         real_mesh_path("nowhere/nothing")
 
 
-@pytest.mark.skipif(not SMALL, reason="none of pyvista, compas is installed")
-@pytest.mark.parametrize("name", SMALL)
+@pytest.mark.skipif(not INSTALLED, reason="none of pyvista, pymeshlab, compas is installed")
+@pytest.mark.parametrize("name", INSTALLED)
 def test_catalogued_closedness(name):
     patches = extract_patches(load_real_mesh(name))
     closed = patches.n_boundary_edges == 0 and patches.n_nonmanifold_edges == 0

@@ -227,12 +227,13 @@ def main(argv=None) -> int:
     parser.add_argument("--families", nargs="*", default=None)
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 (default 3)")
     parser.add_argument("--real", action="store_true",
-                        help="also score the closed real meshes (corrupted by gaps3d) and compare orienters on the open ones")
+                        help="also score the closed real meshes (corrupted by gaps3d and cracks3d) and compare orienters on the open ones")
     args = parser.parse_args(argv)
     progress = lambda text: print(text, file=sys.stderr)  # noqa: E731
     rows = evaluate_orienters(args.families, range(args.seeds), progress=progress)
     if args.real:
-        rows += score_instances(corrupted_real_meshes(range(args.seeds)), progress=progress)
+        for family in ("gaps3d", "cracks3d"):
+            rows += score_instances(corrupted_real_meshes(range(args.seeds), family), progress=progress)
     for row in rows:
         if row["status"] != "ok":
             print(f"{row['family']} seed {row['seed']} {row['orienter']}: {row['error']}", file=sys.stderr)
