@@ -130,7 +130,7 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
 
     With D the distance between the segments and s = sqrt(D² + ε²):
 
-    - near parallel pairs: the closed form of ``_parallel_pair``;
+    - parallel pairs with D < eta × the shorter length: the closed form of ``_parallel_pair``;
     - far pairs (s ≥ eta × the longer length): a tensor Gauss–Legendre rule, cheaper there than
       the closed form, with per-segment point counts from ``_points_needed``;
     - otherwise the shorter segment is the outer one, bisected until s ≥ eta × sub-length, with
@@ -172,7 +172,9 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
     crx = da[1] * db[2] - da[2] * db[1]
     cry = da[2] * db[0] - da[0] * db[2]
     crz = da[0] * db[1] - da[1] * db[0]
-    if crx * crx + cry * cry + crz * crz <= (PARALLEL_SINE * la * lb) ** 2 and soft < eta * la:
+    # Parallel and near: the closed form is exact, and it alone finds the coincident length
+    # (gap 0) whatever ε is. Far parallel pairs go on below: there its four terms would cancel.
+    if crx * crx + cry * cry + crz * crz <= (PARALLEL_SINE * la * lb) ** 2 and gap < eta * la:
         value, shared = _parallel_pair(a, da, la, c, db, eps2, tol2)
         return value, shared, 1
     order = nodes.shape[0]

@@ -238,3 +238,11 @@ def test_non_finite_entries_are_refused_with_the_patch_pair():
     Q[1, 2] = Q[2, 1] = np.nan
     with pytest.raises(ValueError, match=r"patches \(1, 2\)"):
         finite_matrix(Q, "Q")
+
+
+def test_lambda_is_geometric_even_when_eps_exceeds_the_segments():
+    vertices, edges, edge_patch = _two_triangles_sharing_an_edge()
+    # ε of the whole diagonal: thicker than every segment is long, and Λ is unchanged
+    result = boundary_matrix_3d(vertices, edges, edge_patch, 2, eps=1.0)
+    assert result.Lambda[0, 1] == pytest.approx(-math.sqrt(2) / (2 * math.pi), rel=1e-13)
+    assert np.all(np.isfinite(result.Q))

@@ -1,0 +1,238 @@
+"""Benchmark of the energy assembly (issue 3): boundary method against the paper's facet quadrature.
+
+Run ``python benchmarks/bench_assembly.py`` (``--quick`` for a smaller run, ``--json PATH`` to keep
+the numbers). It reports, on instances of ≥ 10 000 faces and ≥ 50 patches (an icosphere cut into
+Voronoi cells with gaps between them):
+
+1. boundary-method time against facet-quadrature time at matched accuracy, on an instance whose
+   patches are well separated ("separated") and on one whose patches touch at vertices across
+   narrow gaps ("touching", where the facet quadrature converges only algebraically);
+2. throughput in segment-pair evaluations per second per core, and the speed-up on 2 threads;
+3. the log–log slope of boundary-method time against the number of boundary segments.
+
+Kernels are compiled before timing; each time is the median of ``--repeats`` runs. Accuracy is the
+largest off-diagonal error relative to the largest off-diagonal entry, against the boundary
+method at order 16 (the facet quadrature has no diagonal). Both methods use ε = 1e-9 here, so the
+comparison is against the paper's unregularized energy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+
+import numba
+import numpy as np
+import trimesh
+
+import assembly
+from qubo_bench.instance import Instance
+from qubo_bench.patches import extract_patches
+
+COMPARISON_EPS = 1e-9
+QUADRATURE_DEGREES = (1, 2, 4, 6, 8, 10, 12, 16, 20, 30, 40)
+
+
+def voronoi_sphere(level: int, n_cells: int = 60, gap: float = 0.12) -> Instance:
+    """Outward icosphere (subdivision ``level``) cut into ``n_cells`` Voronoi cells of Fibonacci
+    sites, dropping faces whose two nearest sites are within ``gap`` of equidistant."""
+    sphere = trimesh.creation.icosphere(subdivisions=level)
+    k = np.arange(n_cells) + 0.5
+    z = 1 - 2 * k / n_cells
+    r = np.sqrt(1 - z * z)
+    phi = np.pi * (1 + 5**0.5) * k
+    sites = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])  # (n_cells, 3)
+    distances = np.sort(np.linalg.norm(sphere.triangles_center[:, None] - sites[None], axis=2), axis=1)
+    keep = distances[:, 1] - distances[:, 0] > gap
+    return Instance(np.asarray(sphere.vertices), np.asarray(sphere.faces[keep]), meta={"family": "voronoi-sphere"})
+
+
+def median_time(fn, repeats: int):
+    """(median seconds, last result) of ``repeats`` calls."""
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result
+
+
+def offdiagonal_error(Q: np.ndarray, reference: np.ndarray) -> float:
+    off = ~np.eye(len(Q), dtype=bool)
+    return float(np.abs(Q - reference)[off].max() / np.abs(reference[off]).max())
+
+
+def boundary(instance, patches, **kwargs):
+    return assembly.boundary_matrix_3d(instance.vertices, patches.boundary_edges, patches.boundary_patch,
+                                       patches.n_patches, **kwargs)
+
+
+def quadrature(instance, patches, degree, faces=None, face_patch=None, n=None):
+    faces = patches.oriented_faces if faces is None else faces
+    face_patch = patches.face_patch if face_patch is None else face_patch
+    n = patches.n_patches if n is None else n
+    return assembly.facet_quadrature_matrix(instance.vertices, faces, face_patch, n, order=degree)
+
+
+def neighbourhood(instance, patches, size: int = 6):
+    """Faces, patch ids and boundary edges of patch 0 and its ``size − 1`` nearest patches."""
+    centroids = np.array([instance.vertices[patches.oriented_faces[patches.face_patch == i]].mean(axis=(0, 1))
+                          for i in range(patches.n_patches)])
+    chosen = np.argsort(np.linalg.norm(centroids - centroids[0], axis=1))[:size]
+    remap = np.full(patches.n_patches, -1)
+    remap[chosen] = np.arange(size)
+    faces = np.isin(patches.face_patch, chosen)
+    edges = np.isin(patches.boundary_patch, chosen)
+    return (patches.oriented_faces[faces], remap[patches.face_patch[faces]], patches.boundary_edges[edges],
+            remap[patches.boundary_patch[edges]], size)
+
+
+def compare_methods(name, instance, repeats, max_full_points):
+    """Boundary vs facet quadrature at matched accuracy on one instance."""
+    patches = extract_patches(instance)
+    row = {"instance": name, "faces": instance.n_faces, "patches": patches.n_patches,
+           "boundary_segments": len(patches.boundary_edges)}
+    reference = boundary(instance, patches, eps=COMPARISON_EPS, order=16).Q
+    t_boundary, result = median_time(lambda: boundary(instance, patches, eps=COMPARISON_EPS), repeats)
+    t_default_eps, _ = median_time(lambda: boundary(instance, patches), repeats)
+    row.update(boundary_time=t_boundary, boundary_time_default_eps=t_default_eps,
+               boundary_error=offdiagonal_error(result.Q, reference), segment_pairs=result.info["n_pairs"])
+
+    # quadrature accuracy by degree, on the neighbourhood of one patch (its worst pairs)
+    faces, face_patch, edges, edge_patch, n = neighbourhood(instance, patches)
+    local_reference = assembly.boundary_matrix_3d(instance.vertices, edges, edge_patch, n, eps=COMPARISON_EPS,
+                                                  order=16).Q
+    local_boundary = assembly.boundary_matrix_3d(instance.vertices, edges, edge_patch, n, eps=COMPARISON_EPS).Q
+    row["boundary_error_local"] = offdiagonal_error(local_boundary, local_reference)
+    ladder = []
+    for degree in QUADRATURE_DEGREES:
+        Q = quadrature(instance, patches, degree, faces, face_patch, n).Q
+        points = len(assembly.triangle_rule(degree)[1])
+        ladder.append({"degree": degree, "points": points, "error_local": offdiagonal_error(Q, local_reference)})
+    row["quadrature_ladder"] = ladder
+    matched = next((step for step in ladder if step["error_local"] <= row["boundary_error_local"]), None)
+
+    # full-instance quadrature: measured at degree 1 and 4, per-point cost, then the matched degree
+    t1, q1 = median_time(lambda: quadrature(instance, patches, 1), 1)
+    t4, q4 = median_time(lambda: quadrature(instance, patches, 4), 1)
+    row.update(quadrature_pairs=q1.info["n_pairs"], quadrature_time_deg1=t1, quadrature_time_deg4=t4,
+               quadrature_error_deg1=offdiagonal_error(q1.Q, reference), quadrature_error_deg4=offdiagonal_error(q4.Q, reference))
+    seconds_per_point = t4 / len(assembly.triangle_rule(4)[1])
+    target = matched if matched is not None else ladder[-1]
+    row["matched_degree"] = target["degree"]
+    row["matched_reached"] = matched is not None
+    if target["points"] <= max_full_points:
+        t_matched, q_matched = median_time(lambda: quadrature(instance, patches, target["degree"]), 1)
+        row.update(quadrature_time_matched=t_matched, quadrature_time_matched_measured=True,
+                   quadrature_error_matched=offdiagonal_error(q_matched.Q, reference))
+    else:
+        row.update(quadrature_time_matched=seconds_per_point * target["points"], quadrature_time_matched_measured=False,
+                   quadrature_error_matched=target["error_local"])
+    row["speedup_matched"] = row["quadrature_time_matched"] / t_boundary
+    return row
+
+
+def throughput(instance, repeats):
+    patches = extract_patches(instance)
+    out = {}
+    for threads in (1, 2):
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        seconds, result = median_time(lambda: boundary(instance, patches), repeats)
+        out[threads] = {"seconds": seconds, "pairs": result.info["n_pairs"], "evaluations": result.info["n_evaluations"]}
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    one = out[1]
+    return {
+        "pairs_per_second_per_core": one["pairs"] / one["seconds"],
+        "evaluations_per_second_per_core": one["evaluations"] / one["seconds"],
+        "time_1_thread": one["seconds"], "time_2_threads": out[2]["seconds"],
+        "speedup_2_threads": one["seconds"] / out[2]["seconds"],
+        "pairs": one["pairs"], "evaluations": one["evaluations"],
+    }
+
+
+def scaling(levels, repeats):
+    rows = []
+    for level in levels:
+        instance = voronoi_sphere(level)
+        patches = extract_patches(instance)
+        seconds, result = median_time(lambda: boundary(instance, patches), repeats)
+        rows.append({"level": level, "faces": instance.n_faces, "segments": len(patches.boundary_edges), "seconds": seconds,
+                     "pairs": result.info["n_pairs"]})
+    segments = np.log([r["segments"] for r in rows])
+    slope = float(np.polyfit(segments, np.log([r["seconds"] for r in rows]), 1)[0])
+    return {"rows": rows, "loglog_slope": slope}
+
+
+def warm_up():
+    """Compile every kernel on a tiny input so that no timing includes numba compilation."""
+    tiny = voronoi_sphere(1, n_cells=4, gap=0.05)
+    patches = extract_patches(tiny)
+    boundary(tiny, patches)
+    quadrature(tiny, patches, 1)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats, no level-6 scaling point")
+    parser.add_argument("--repeats", type=int, default=None, help="runs per timing (median); default 5, quick 3")
+    parser.add_argument("--max-full-points", type=int, default=25,
+                        help="run the full-instance quadrature at the matched degree only up to this many points per "
+                        "facet; beyond, extrapolate from the measured per-point cost (default 25)")
+    parser.add_argument("--json", default=None, help="write the results to this JSON file")
+    args = parser.parse_args(argv)
+    repeats = args.repeats or (3 if args.quick else 5)
+
+    warm_up()
+    load_before = os.getloadavg()
+    results = {"machine": {"cpus": os.cpu_count(), "numba_threads": numba.config.NUMBA_NUM_THREADS,
+                           "python": platform.python_version(), "numba": numba.__version__,
+                           "load_average_before": load_before}}
+    results["comparison"] = [
+        compare_methods("separated", voronoi_sphere(5, gap=0.12), repeats, args.max_full_points),
+        compare_methods("touching", voronoi_sphere(5, gap=0.03), repeats, args.max_full_points),
+    ]
+    results["throughput"] = throughput(voronoi_sphere(5, gap=0.12), repeats)
+    results["scaling"] = scaling((3, 4, 5) if args.quick else (3, 4, 5, 6), repeats)
+    results["machine"]["load_average_after"] = os.getloadavg()
+    report(results)
+    if args.json:
+        with open(args.json, "w") as stream:
+            json.dump(results, stream, indent=2)
+
+
+def report(results):
+    machine = results["machine"]
+    print(f"machine: {machine['cpus']} CPUs, numba {machine['numba']} with {machine['numba_threads']} threads, "
+          f"load average {machine['load_average_before'][0]:.1f} before / {machine['load_average_after'][0]:.1f} after")
+    for row in results["comparison"]:
+        print(f"\n[{row['instance']}] {row['faces']} faces, {row['patches']} patches, {row['boundary_segments']} boundary "
+              f"segments ({row['segment_pairs']} segment pairs; {row['quadrature_pairs']} facet pairs)")
+        print(f"  boundary (order 8, eps 1e-9): {row['boundary_time']:.3f} s, error {row['boundary_error']:.1e} "
+              f"(neighbourhood {row['boundary_error_local']:.1e}); at the default eps: {row['boundary_time_default_eps']:.3f} s")
+        print("  facet quadrature, error on the neighbourhood of patch 0 by degree:")
+        for step in row["quadrature_ladder"]:
+            print(f"    degree {step['degree']:2d} ({step['points']:3d} points): {step['error_local']:.1e}")
+        print(f"  facet quadrature full instance: degree 1 {row['quadrature_time_deg1']:.2f} s (error {row['quadrature_error_deg1']:.1e}), "
+              f"degree 4 {row['quadrature_time_deg4']:.2f} s (error {row['quadrature_error_deg4']:.1e})")
+        how = "measured" if row["quadrature_time_matched_measured"] else "extrapolated from the per-point cost"
+        reached = "matches the boundary error" if row["matched_reached"] else "still short of the boundary error (lower bound)"
+        print(f"  matched accuracy: degree {row['matched_degree']} {reached}: {row['quadrature_time_matched']:.1f} s ({how}), "
+              f"error {row['quadrature_error_matched']:.1e}")
+        print(f"  speed-up of the boundary method at matched accuracy: {row['speedup_matched']:.0f}x")
+    t = results["throughput"]
+    print(f"\nthroughput (separated, default eps): {t['pairs_per_second_per_core']:.3g} segment pairs/s/core, "
+          f"{t['evaluations_per_second_per_core']:.3g} pair quadrature evaluations/s/core; "
+          f"1 thread {t['time_1_thread']:.3f} s, 2 threads {t['time_2_threads']:.3f} s: speed-up {t['speedup_2_threads']:.2f}")
+    s = results["scaling"]
+    print("\nscaling (boundary method, default eps):")
+    for r in s["rows"]:
+        print(f"  level {r['level']}: {r['faces']:6d} faces, {r['segments']:5d} segments, {r['seconds']:.4f} s")
+    print(f"  log-log slope of time against segments: {s['loglog_slope']:.2f}")
+
+
+if __name__ == "__main__":
+    main()
