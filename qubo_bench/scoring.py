@@ -355,6 +355,7 @@ def score_runs(runs, instances, references=None) -> tuple[list, dict]:
         row = dict(run)
         ref = optima.get(run["instance_key"])
         scale = float(instances.get(run["instance_key"], {}).get("energy_scale") or 1.0)
+        row["energy_scale"] = scale
         if ref is None or not _has_solution(run):
             row.update(gap=math.nan, reached=False, reference_energy=ref.energy if ref else math.nan)
         else:
@@ -407,6 +408,10 @@ def instance_table(scored_runs, instances, optima) -> list:
 def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> list:
     """One row per (instance, solver): success probability, TTS99 with CI, median time, proofs.
 
+    For samplers that report every read's energy (``info["read_energies"]``, e.g. neal), the
+    rows also give ``read_success_probability`` and ``tts99_reads`` (TTS99 counted in reads, each
+    costing the run time divided by the reads); NaN for other solvers.
+
     Skipped runs are left out. Errors are counted but left out of the statistics; hard timeouts
     count as unsuccessful runs that took their whole time. The bootstrap of every row uses
     ``seed``, so the table is deterministic.
@@ -427,6 +432,8 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
             low, high = bootstrap_time_to_solution(times, successes, n_boot=n_boot, seed=seed)
         else:
             tts = low = high = math.nan
+        read_p, read_tts = _per_read_statistics(valid, runs[0].get("reference_energy"),
+                                                runs[0].get("energy_scale") or 1.0)
         first = runs[0]
         rows.append({
             "instance": first.get("instance"),
@@ -447,8 +454,30 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
             "mean_gap": _nanmean([r.get("gap") for r in valid]),
             "accuracy": _nanmean([r.get("accuracy") for r in valid]),
             "accuracy_up_to_flip": _nanmean([r.get("accuracy_up_to_flip") for r in valid]),
+            "read_success_probability": read_p,
+            "tts99_reads": read_tts,
         })
     return rows
+
+
+def _per_read_statistics(runs, reference, scale) -> tuple[float, float]:
+    """Success probability per read and TTS99 by reads, for samplers that report every read.
+
+    A run of a sampler such as neal is many independent reads; ``info["read_energies"]`` lists
+    their energies (as the solver reports them). With r reads per run and run time t, a read
+    costs t/r, so TTS99 = (t/r)·ln(0.01)/ln(1 − p_read). NaN when any run lacks read energies.
+    """
+    if not runs or reference is None or not math.isfinite(reference):
+        return math.nan, math.nan
+    successes, per_read_times = [], []
+    for run in runs:
+        energies = (run.get("info") or {}).get("read_energies")
+        if not energies or run.get("status") not in SOLUTION_STATUSES:
+            return math.nan, math.nan
+        successes += [reached_reference(float(e), reference, scale) for e in energies if e is not None]
+        per_read_times.append(float(run.get("wall_time") or 0.0) / len(energies))
+    p = success_probability(successes)
+    return p, time_to_solution(float(np.mean(per_read_times)), p)
 
 
 #: Columns of :func:`summary_table`, in display order.

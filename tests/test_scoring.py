@@ -143,3 +143,19 @@ def test_tables_by_hand():
     assert summary["neal"]["argmin_wrong"] == 0.0
     text = scoring.format_table(summary.values(), scoring.SUMMARY_COLUMNS)
     assert "neal" in text and "exhaustive" in text and len(text.splitlines()) == 4
+
+
+def test_per_read_statistics_for_samplers():
+    instances = {"a": {"label": "a", "energy_scale": 10.0, "family": "fam", "n": 3, "has_truth": False}}
+    runs = [
+        _run("e", "exhaustive", -3.0, proven=True, t=0.5),
+        _run("s0", "neal", -3.0, t=2.0, info={"read_energies": [-3.0, -2.0, -3.0, -1.0]}),
+        _run("s1", "neal", -2.0, t=2.0, info={"read_energies": [-2.0, -2.0, -1.0, -2.0]}),
+    ]
+    scored, _ = scoring.score_runs(runs, instances)
+    pairs = {r["solver"]: r for r in scoring.solver_instance_table(scored)}
+    neal = pairs["neal"]
+    assert neal["read_success_probability"] == pytest.approx(2 / 8)
+    # A read costs 2.0 / 4 = 0.5 s.
+    assert neal["tts99_reads"] == pytest.approx(0.5 * math.log(0.01) / math.log(0.75))
+    assert math.isnan(pairs["exhaustive"]["tts99_reads"])
