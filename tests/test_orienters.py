@@ -118,3 +118,15 @@ def test_registry_rejects_unknown_names_and_parameters():
     with pytest.raises(InputError, match="takes no parameter"):
         get_orienter("rays", bogus=1)
     assert get_orienter("rays", rays_per_patch=8).get_params()["rays_per_patch"] == 8
+
+
+def test_ray_origins_are_sampled_by_area_within_each_patch():
+    from qubo_bench.orienters.ray_visibility import _sample_faces
+
+    face_patch = np.array([0, 0, 0, 1, 1, 2])
+    areas = np.array([1.0, 2.0, 1.0, 0.0, 0.0, 5.0])  # patch 1 has zero area: sampled uniformly
+    picked = _sample_faces(face_patch, areas, 3, 20000, np.random.default_rng(0)).reshape(3, -1)
+    shares = [np.bincount(row, minlength=6) / row.size for row in picked]
+    np.testing.assert_allclose(shares[0], [0.25, 0.5, 0.25, 0, 0, 0], atol=0.02)
+    np.testing.assert_allclose(shares[1], [0, 0, 0, 0.5, 0.5, 0], atol=0.02)
+    np.testing.assert_array_equal(shares[2], [0, 0, 0, 0, 0, 1])

@@ -52,6 +52,8 @@ def _sample_faces(face_patch, weights, n_patches, per_patch, rng):
     -------
     sample_face : (n_patches * per_patch,) int64, patch-major.
     """
+    if np.any(np.bincount(face_patch, minlength=n_patches) == 0):
+        raise ValueError("every patch needs at least one face")
     order = np.argsort(face_patch, kind="stable")  # (F,) faces grouped by patch
     patch_sorted = face_patch[order]
     w = weights[order].astype(np.float64)
@@ -62,9 +64,8 @@ def _sample_faces(face_patch, weights, n_patches, per_patch, rng):
     cumulative = np.cumsum(w)
     start = np.concatenate([[0.0], np.cumsum(totals)[:-1]])  # (n,) mass before each patch
     ends = patch_sorted + (cumulative - start[patch_sorted]) / totals[patch_sorted]  # (F,) in (p, p+1]
-    ends[np.r_[patch_sorted[1:] != patch_sorted[:-1], True]] = patch_sorted[
-        np.r_[patch_sorted[1:] != patch_sorted[:-1], True]
-    ] + 1.0  # exact patch ends despite rounding
+    last = np.r_[patch_sorted[1:] != patch_sorted[:-1], True]  # (F,) last face of its patch
+    ends[last] = patch_sorted[last] + 1.0  # exact patch ends despite rounding
     keys = np.repeat(np.arange(n_patches), per_patch) + rng.random(n_patches * per_patch)
     index = np.minimum(np.searchsorted(ends, keys, side="right"), len(order) - 1)
     return order[index]
