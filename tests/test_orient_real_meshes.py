@@ -40,3 +40,24 @@ def test_baselines_undo_compas_reversed_faces(name):
     weights = face_measures(reversed_.vertices, reversed_.faces)
     # an open sheet has no inside: score up to the global sign
     assert accuracy_up_to_flip(result.flipped, truth, weights) == 1.0
+
+
+@pytest.mark.skipif("pyvista/sphere" not in available_real_meshes(), reason="pyvista is not installed")
+def test_corrupted_closed_real_mesh_is_restored():
+    from qubo_bench.orienters.evaluate import corrupted_real_meshes, score_instances
+
+    instances = list(corrupted_real_meshes([1], names=["pyvista/sphere"]))
+    assert [(family, seed) for family, seed, _ in instances] == [("gaps3d:pyvista/sphere", 1)]
+    assert instances[0][2].truth_flipped.any()
+    rows = score_instances(instances, [("dirichlet", "dirichlet", {}), ("rays", "rays", {})])
+    assert [row["accuracy"] for row in rows] == [1.0, 1.0]
+
+
+@pytest.mark.skipif("compas/faces_reversed" not in available_real_meshes(), reason="compas is not installed")
+def test_orienters_agree_on_an_open_real_mesh_up_to_sign():
+    from qubo_bench.orienters.evaluate import real_mesh_agreement
+
+    rows = real_mesh_agreement(["compas/faces_reversed"], [("dirichlet", "dirichlet", {}), ("trimesh", "trimesh", {})])
+    (row,) = rows
+    assert (row["a"], row["b"]) == ("dirichlet", "trimesh")
+    assert row["agreement_up_to_flip"] == 1.0
