@@ -146,7 +146,13 @@ class Sandbox:
         return pickle.loads(self._read_exactly(length, deadline))
 
     def _died(self, when: str) -> dict:
-        code = self._process.wait() if self._process is not None else None
+        code = None
+        if self._process is not None:
+            try:
+                code = self._process.wait(timeout=5)
+            except subprocess.TimeoutExpired:  # it closed its output but lives on: end it
+                self._process.kill()
+                code = self._process.wait()
         detail = self._stderr_tail()
         how = f"killed by signal {-code}" if code is not None and code < 0 else f"exit code {code}"
         self.kill()

@@ -15,7 +15,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--db", default="results.sqlite",
                         help="SQLite results store; runs already in it are skipped (default: results.sqlite)")
     parser.add_argument("--workers", type=int, default=None,
-                        help="local worker processes (default: the number of CPUs, at most 2)")
+                        help="local worker processes (default: the number of CPUs available)")
     parser.add_argument("--executor", choices=("local", "dask"), default="local",
                         help="local process pool (default) or a Dask distributed cluster")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address, with --executor dask")
@@ -29,7 +29,7 @@ def _default_workers() -> int:
         available = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         available = os.cpu_count() or 1
-    return max(1, min(2, available))
+    return max(1, available)
 
 
 def run(args) -> int:
