@@ -105,3 +105,18 @@ class TruthOrienter(Orienter):
     def _orient(self, instance, seed):
         truth = np.asarray(instance.truth_flipped, dtype=bool)
         return (~truth if self.inverted else truth), {}
+
+
+class SlowWarmupSolver(Solver):
+    """Takes ``seconds`` to warm up (like a JIT compilation), then solves at once."""
+
+    name = "slow-warmup"
+
+    def __init__(self, *, seconds: float = 1.5):
+        self.seconds = seconds
+
+    def warm_up(self):
+        time.sleep(self.seconds)
+
+    def _solve(self, problem, *, seed, deadline):
+        return SolverOutput(np.ones(problem.n, np.int8))

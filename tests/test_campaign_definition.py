@@ -136,3 +136,15 @@ def test_cli_prints_one_line_and_exits_2(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "max_n: must be an integer" in lines[0] and f"line {line}:" in lines[0]
     assert not (tmp_path / "r.sqlite").exists()
+
+
+def test_dry_run_validates_without_running(tmp_path, capsys):
+    from qubo_bench.cli import main
+
+    path = tmp_path / "tiny.toml"
+    path.write_text(GOOD)
+    assert main(["run", str(path), "--db", str(tmp_path / "r.sqlite"), "--dry-run"]) == 0
+    assert "4 instances, 3 solver configurations, 20 runs at most" in capsys.readouterr().out
+    assert not (tmp_path / "r.sqlite").exists()
+    assert main(["run", str(path), "--workers", "0", "--dry-run"]) == 2
+    assert "--workers must be a positive integer" in capsys.readouterr().err

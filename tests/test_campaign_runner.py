@@ -11,7 +11,8 @@ import pytest
 from qubo_bench.campaign.definition import parse_campaign
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.export import EXPORT_COLUMNS, export_results
-from qubo_bench.campaign.runner import run_campaign
+from qubo_bench.campaign.instances import random_ising_problem
+from qubo_bench.campaign.runner import Sandbox, run_campaign
 from qubo_bench.campaign.store import ResultStore, decode_spins
 
 CAMPAIGN = """
@@ -38,6 +39,10 @@ name = "campaign_solvers:CrashingSolver"
 [[solvers]]
 name = "campaign_solvers:DyingSolver"
 max_n = 3
+
+[[solvers]]
+name = "campaign_solvers:SlowWarmupSolver"
+max_n = 3
 """
 
 
@@ -60,9 +65,9 @@ def _by_solver(runs):
 
 def test_campaign_completes_despite_faults(faults_db):
     _, _, outcome, runs = faults_db
-    assert outcome.total == 10 and outcome.ran == 8 and outcome.skipped == 2
-    assert len(runs) == 10 and len({r["run_key"] for r in runs}) == 10
-    assert outcome.statuses == {"ok": 4, "timeout": 1, "error": 3}
+    assert outcome.total == 12 and outcome.ran == 9 and outcome.skipped == 3
+    assert len(runs) == 12 and len({r["run_key"] for r in runs}) == 12
+    assert outcome.statuses == {"ok": 5, "timeout": 1, "error": 3}
 
 
 def test_hanging_solver_is_killed_at_the_hard_limit(faults_db):
@@ -83,9 +88,27 @@ def test_errors_are_recorded_with_their_message(faults_db):
     assert "dying solver says goodbye" in died["message"]
 
 
+def test_warm_up_is_not_timed_and_not_limited_by_the_hard_limit(faults_db):
+    # Warming up takes 1.5 s, the hard limit is 1.5 s and the run itself is instantaneous.
+    (run,) = [r for r in _by_solver(faults_db[3])["slow-warmup"] if r["status"] != "skipped"]
+    assert run["status"] == "ok" and run["wall_time"] < 0.5
+
+
+def test_setup_limit_bounds_start_up_and_warm_up():
+    problem = random_ising_problem(3, seed=0)
+    task = {"instance_key": "k", "kind": "solver", "solver_name": "campaign_solvers:SlowWarmupSolver",
+            "params": {"seconds": 30.0}, "seed": 0, "time_limit": 1.0, "hard_limit": 1.0, "warmup": True}
+    sandbox = Sandbox(setup_limit=3.0)
+    try:
+        result = sandbox.run(task, {"instance_key": "k", "problem": problem, "instance": None, "patches": None})
+    finally:
+        sandbox.close()
+    assert result["status"] == "error" and "warm-up exceeded 3 s" in result["message"]
+
+
 def test_skip_rules_are_recorded_with_reasons(faults_db):
     skipped = [r for r in faults_db[3] if r["status"] == "skipped"]
-    assert sorted(r["solver"] for r in skipped) == ["dying", "hanging"]
+    assert sorted(r["solver"] for r in skipped) == ["dying", "hanging", "slow-warmup"]
     assert {r["message"] for r in skipped} == {"n = 6 > max_n = 3"}
 
 
@@ -118,20 +141,20 @@ def test_resume_runs_nothing_twice(faults_db, tmp_path):
     db, campaign, _, runs = faults_db
     with ResultStore(db) as store:
         outcome = run_campaign(campaign, store, LocalExecutor(1), progress=False)
-        assert outcome.already_done == 10 and outcome.ran == 0 and outcome.skipped == 0
-        assert store.count_runs() == 10
+        assert outcome.already_done == 12 and outcome.ran == 0 and outcome.skipped == 0
+        assert store.count_runs() == 12
     # One more seed: only the new runs happen.
     bigger = parse_campaign(CAMPAIGN.replace("repetitions = 2", "repetitions = 3"), path="faults.toml")
     with ResultStore(db) as store:
         outcome = run_campaign(bigger, store, LocalExecutor(1), progress=False)
-        assert outcome.already_done == 10 and outcome.ran == 2
-        assert store.count_runs() == 12
+        assert outcome.already_done == 12 and outcome.ran == 2
+        assert store.count_runs() == 14
 
 
 def test_export_csv_and_json(faults_db, tmp_path, capsys):
     db = faults_db[0]
     out = tmp_path / "runs.csv"
-    assert export_results(db, "csv", out) >= 10
+    assert export_results(db, "csv", out) >= 12
     with open(out, newline="") as handle:
         rows = list(csv.DictReader(handle))
     assert tuple(rows[0]) == EXPORT_COLUMNS
