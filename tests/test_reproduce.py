@@ -61,7 +61,8 @@ def test_table_energies_match_independent_brute_force(quick):
         tol = 1e-9 * np.abs(model.problem.Q).sum()
         assert int(row["minimizers"]) == int(np.sum(energies <= energies.min() + tol))
         truth_optimal = model.problem.energy(truth) <= energies.min() + tol
-        assert (row["argmin_is_truth"] != "no") == truth_optimal
+        count = int(row["minimizers"])
+        assert row["standing"] == ("no" if not truth_optimal else "yes" if count == 2 else f"tie ({count})")
 
 
 def test_paper_verdicts_on_the_quick_cases(quick):
@@ -82,10 +83,10 @@ def test_explanation_says_when_the_paper_is_contradicted(quick):
     _, written = quick
     torso = next(r for r in written["results"] if r.case.key == "torso")
     assert "The paper's claim holds." in explain(torso)
-    flipped = dataclasses.replace(torso, truth_is_minimizer=True, degeneracy=2, wrong_parts=[])
+    flipped = dataclasses.replace(torso, standing="yes", degeneracy=2, wrong_parts=[])
     assert flipped.verdict == "contradicted"
     assert "contradicts the paper's claim" in explain(flipped)
-    tie = dataclasses.replace(torso, truth_is_minimizer=True, degeneracy=4)
+    tie = dataclasses.replace(torso, standing="tie (4)", degeneracy=4)
     assert tie.verdict == "partly" and "ties" in explain(tie)
 
 

@@ -9,8 +9,6 @@ compilation is never timed.
 
 from __future__ import annotations
 
-import time
-
 from qubo_bench.energy import METHODS, assemble_instance
 from qubo_bench.errors import InputError
 from qubo_bench.generators import FAMILIES, generate
@@ -32,7 +30,7 @@ def _warm_up(methods) -> None:
 
 
 def measure_assembly_times(instances, *, methods=METHODS, max_quadrature_faces=MAX_QUADRATURE_FACES,
-                           progress=None) -> list:
+                           repeats=3, progress=None) -> list:
     """Time each assembly method on each regenerable instance of a results store.
 
     Parameters
@@ -44,6 +42,9 @@ def measure_assembly_times(instances, *, methods=METHODS, max_quadrature_faces=M
         Assembly methods (:data:`qubo_bench.energy.METHODS`).
     max_quadrature_faces : int
         Larger instances are not timed with the quadrature method.
+    repeats : int
+        Each assembly is timed this many times and the fastest kept: the least disturbed by other
+        load on the machine (numba's parallel regions wait for every thread).
     progress : callable, optional
         Called with one line per instance.
 
@@ -51,7 +52,7 @@ def measure_assembly_times(instances, *, methods=METHODS, max_quadrature_faces=M
     -------
     rows : list of dict
         ``instance``, ``family``, ``method``, ``dim``, ``n``, ``n_faces``, ``assembly_time`` (seconds,
-        patches excluded), ``eps_rel``.
+        the fastest of ``repeats``, patch extraction excluded), ``eps_rel``.
     """
     rows = []
     warmed = False
@@ -71,13 +72,14 @@ def measure_assembly_times(instances, *, methods=METHODS, max_quadrature_faces=M
         for method in methods:
             if method == "quadrature" and instance.n_faces > max_quadrature_faces:
                 continue
-            start = time.perf_counter()
-            model = assemble_instance(instance, method=method, **({"eps": eps} if eps else {}))
-            total = time.perf_counter() - start
+            seconds = []
+            for _ in range(repeats):
+                model = assemble_instance(instance, method=method, **({"eps": eps} if eps else {}))
+                seconds.append(float(model.timings["assembly"]))
             rows.append({
                 "instance": record.get("label", key), "family": meta["family"], "method": method,
                 "dim": instance.dim, "n": model.problem.n, "n_faces": instance.n_faces,
-                "assembly_time": float(model.timings.get("assembly", total)), "eps_rel": model.eps_rel,
+                "assembly_time": min(seconds), "eps_rel": model.eps_rel,
             })
         if progress is not None:
             progress(f"assembly timing: {record.get('label', key)} ({instance.n_faces} faces)")

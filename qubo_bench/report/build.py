@@ -167,12 +167,14 @@ def _summary_lines(results: Results, summary_rows) -> list:
     return lines
 
 
-def _figure_section(names) -> list:
+def _figure_section(curves_drawn) -> list:
     lines = ["## Figures", ""]
-    for name in names:
-        lines.append(f"![{name}](figures/{name}.png)")
+    for curve in curves_drawn:
+        lines.append(f"**{curve.title}.** {curve.note}")
         lines.append("")
-        lines.append(f"[PDF](figures/{name}.pdf) · [data](figures/{name}.csv)")
+        lines.append(f"![{curve.name}](figures/{curve.name}.png)")
+        lines.append("")
+        lines.append(f"[PDF](figures/{curve.name}.pdf) · [data](figures/{curve.name}.csv)")
         lines.append("")
     return lines
 
@@ -228,10 +230,9 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     for table in [summary, *extra, *detail, *campaign]:
         written["tables"].extend(write_table(table, table_dir).values())
 
-    figure_names = []
-    for name, compute in CURVE_FUNCTIONS.items():
-        written["figures"].extend(write_curve(compute(results), figure_dir))
-        figure_names.append(name)
+    curves_drawn = [compute(results) for compute in CURVE_FUNCTIONS.values()]
+    for curve in curves_drawn:
+        written["figures"].extend(write_curve(curve, figure_dir))
 
     gallery_lines = []
     if gallery:
@@ -253,7 +254,7 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     for table in extra:
         lines += [f"### {table.title}", "", to_markdown(table),
                   f"[CSV](tables/{table.name}.csv) · [LaTeX](tables/{table.name}.tex)", ""]
-    lines += _figure_section(figure_names)
+    lines += _figure_section(curves_drawn)
     if gallery_lines:
         lines += ["## Galleries", ""] + gallery_lines
     lines += ["## What the campaign was", ""]

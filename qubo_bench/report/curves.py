@@ -249,6 +249,7 @@ def assembly_time_vs_n(assembly_rows) -> Curve:
         kind="scatter",
         xscale="log",
         yscale="log",
-        note="One point per instance and method, timed after a JIT warm-up, patch extraction excluded; "
+        note="One point per instance and method: the fastest of 3 timings after a JIT warm-up, patch "
+             "extraction excluded; "
              "the facet quadrature (O(F²) facet pairs) is timed on the smaller instances only.",
     )

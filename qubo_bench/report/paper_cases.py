@@ -25,7 +25,7 @@ from solvers.problem import IsingProblem
 
 __all__ = ["Case", "CaseResult", "CASES", "QUICK_CASES", "EPS_VALUES", "analyse_case", "spins_of_flips",
            "brute_force", "exact_solver",
-           "illustrative_instance"]
+           "illustrative_instance", "truth_standing"]
 
 #: ε (relative to the bounding-box diagonal) at which each verdict is re-checked.
 EPS_VALUES = (1e-2, 1e-3, 1e-4, 1e-6)
@@ -146,7 +146,11 @@ def spins_of_flips(patches, flipped):
 
 @dataclass
 class CaseResult:
-    """The analysis of one :class:`Case` (all energies are E(s) = sᵀQ(ε)s at the case's ε)."""
+    """The analysis of one :class:`Case` (all energies are E(s) = sᵀQ(ε)s at the case's ε).
+
+    ``standing``, ``finite_part_standing`` and the values of ``eps_standings`` (ε -> standing)
+    are :func:`truth_standing` for Q(ε), for Q_fin and for Q at other ε.
+    """
 
     case: Case
     seed: int
@@ -161,29 +165,26 @@ class CaseResult:
     energy_truth: float
     energy_optimum: float
     degeneracy: int
-    truth_is_minimizer: bool
-    argmin_is_truth: bool
+    standing: str
     scores: dict
     wrong_parts: list
     attachment_parts: list
     closed_parts: list
     n_coincident_pairs: int
     n_closed_patches: int
-    finite_part_argmin_is_truth: bool
+    finite_part_standing: str
     finite_part_gap: float
-    eps_verdicts: dict = field(default_factory=dict)
+    eps_standings: dict = field(default_factory=dict)
+
+    @property
+    def truth_is_minimizer(self) -> bool:
+        """E(truth) = E*: the truth is one of the minimizers (up to the global flip)."""
+        return self.standing != "no"
 
     @property
     def unique_truth(self) -> bool:
         """The truth and its global flip are the only minimizers."""
-        return self.truth_is_minimizer and self.degeneracy <= 2
-
-    @property
-    def argmin_status(self) -> str:
-        """``yes`` (argmin E is the truth), ``no`` (the truth is not a minimizer) or ``tie (k)``."""
-        if not self.truth_is_minimizer:
-            return "no"
-        return "yes" if self.unique_truth else f"tie ({self.degeneracy})"
+        return self.standing == "yes"
 
     @property
     def verdict(self) -> str:
@@ -223,8 +224,21 @@ def _wrong_parts(instance, optimum_flipped):
     return names
 
 
-def _argmin_is_truth(patches, spins, truth_flipped) -> bool:
-    return not scoring.differs_beyond_global_flip(face_flips(patches, spins), truth_flipped)
+def truth_standing(problem, truth_spins, minimum, degeneracy) -> str:
+    """Where the truth stands against the exact minimum of ``problem``.
+
+    Decided on energies (E(truth) ≤ E* + tolerance, :func:`qubo_bench.scoring.reached_reference`),
+    not on the one minimizer a solver returns, which orients tied parts arbitrarily.
+
+    Returns
+    -------
+    str
+        ``"yes"``: the truth and its global flip are the only minimizers; ``"tie (k)"``: the truth
+        is one of k minimizers; ``"no"``: the truth is not a minimizer.
+    """
+    if not scoring.reached_reference(problem.energy(truth_spins), minimum, scoring.energy_scale(problem.Q)):
+        return "no"
+    return "yes" if degeneracy <= 2 else f"tie ({degeneracy})"
 
 
 #: Seeds tried after ``Case.seed`` before giving up on an input with something to orient.
@@ -258,7 +272,7 @@ def analyse_case(case: Case, *, eps=None, eps_values=EPS_VALUES, solver=None) ->
     eps : float, optional
         ε relative to the bounding-box diagonal (the assembly default when None).
     eps_values : sequence of float
-        Further ε at which only the verdict (argmin = truth up to a global flip) is recomputed.
+        Further ε at which only the truth's standing is recomputed.
     solver : Solver, optional
         An exact solver; :func:`exact_solver` by default.
 
@@ -284,28 +298,28 @@ def analyse_case(case: Case, *, eps=None, eps_values=EPS_VALUES, solver=None) ->
 
     # The ε-free finite part (MATH.md §5): what is left of Q when the ln(1/ε)·Λ divergence is removed.
     finite = IsingProblem(problem.Q - math.log(1.0 / model.eps_abs) * model.Lambda)
-    finite_spins, finite_energy, _ = brute_force(finite, solver)
+    _, finite_energy, finite_degeneracy = brute_force(finite, solver)
     upper = np.triu_indices(problem.n, 1)
     tol = 1e-9 * max(1.0, float(np.abs(model.Lambda).max(initial=0.0)))
-    verdicts = {}
+    standings = {}
     for value in eps_values:
-        other = assemble_instance(instance, eps=value, patches=patches)
-        verdicts[value] = _argmin_is_truth(patches, brute_force(other.problem, solver)[0], instance.truth_flipped)
+        other = assemble_instance(instance, eps=value, patches=patches).problem
+        _, minimum, count = brute_force(other, solver)
+        standings[value] = truth_standing(other, truth_spins, minimum, count)
 
     return CaseResult(
         case=case, seed=seed, instance=instance, model=model, eps_rel=model.eps_rel, n=problem.n,
         input_spins=input_spins if input_exact else None, truth_spins=truth_spins, optimum_spins=spins,
         energy_input=problem.energy(input_spins) if input_exact else None,
         energy_truth=energy_truth, energy_optimum=energy, degeneracy=degeneracy,
-        truth_is_minimizer=scoring.reached_reference(energy_truth, energy, scale),
-        argmin_is_truth=_argmin_is_truth(patches, spins, instance.truth_flipped),
+        standing=truth_standing(problem, truth_spins, energy, degeneracy),
         scores=scoring.ground_truth_scores(optimum_flipped, instance.truth_flipped, weights),
         wrong_parts=_wrong_parts(instance, optimum_flipped),
         attachment_parts=[p["name"] for p in instance.meta.get("parts", []) if not p.get("solid", True)],
         closed_parts=[p["name"] for p in instance.meta.get("parts", []) if p.get("closed")],
         n_coincident_pairs=int(np.count_nonzero(np.abs(model.Lambda[upper]) > tol)),
         n_closed_patches=int(np.count_nonzero(np.all(np.abs(problem.Q) <= 1e-12 * scale, axis=1))),
-        finite_part_argmin_is_truth=_argmin_is_truth(patches, finite_spins, instance.truth_flipped),
+        finite_part_standing=truth_standing(finite, truth_spins, finite_energy, finite_degeneracy),
         finite_part_gap=float(finite.energy(truth_spins) - finite_energy),
-        eps_verdicts=verdicts,
+        eps_standings=standings,
     )

@@ -55,14 +55,14 @@ def reproduce_table(results) -> Table:
             "reduced_optimum": _reduced_energy(r, r.optimum_spins),
             "minimizers": r.degeneracy,
             "truth_is_minimizer": r.truth_is_minimizer,
-            "argmin_is_truth": r.argmin_status,
+            "standing": r.standing,
             "accuracy": r.scores["accuracy"],
             "accuracy_up_to_flip": r.scores["accuracy_up_to_flip"],
             "wrong_parts": ", ".join(r.wrong_parts) or "none",
             "coincident_pairs": r.n_coincident_pairs,
-            "finite_part_argmin_is_truth": r.finite_part_argmin_is_truth,
-            "stable_over_eps": len(set(r.eps_verdicts.values()) | {r.argmin_is_truth}) == 1,
-            "eps_verdicts": "; ".join(f"{e:g}: {'yes' if v else 'no'}" for e, v in r.eps_verdicts.items()),
+            "finite_part_standing": r.finite_part_standing,
+            "stable_over_eps": len(set(r.eps_standings.values()) | {r.standing}) == 1,
+            "eps_standings": "; ".join(f"{e:g}: {v}" for e, v in r.eps_standings.items()),
             "paper": PAPER_SHORT.get(r.case.claim, r.case.claim),
             "verdict": r.verdict,
         })
@@ -75,15 +75,16 @@ def reproduce_table(results) -> Table:
             Column("energy_truth", "E(truth)", ".5g"), Column("energy_optimum", "E*", ".5g"),
             Column("energy_excess", "E(truth) − E*", ".3g"),
             Column("reduced_truth", "Ẽ(truth)", ".4g"), Column("reduced_optimum", "Ẽ*", ".4g"),
-            Column("minimizers", "minimizers", "d"), Column("argmin_is_truth", "argmin = truth", ""),
+            Column("minimizers", "minimizers", "d"), Column("standing", "argmin = truth", ""),
             Column("accuracy", "accuracy", ".3f"), Column("wrong_parts", "wrong parts", ""),
-            Column("finite_part_argmin_is_truth", "Q_fin: argmin = truth", ""),
+            Column("finite_part_standing", "Q_fin: argmin = truth", ""),
             Column("stable_over_eps", "same for all ε", ""),
             Column("paper", "paper says", ""), Column("verdict", "paper's claim", ""),
         ],
         rows=rows,
         notes=[
-            "E = sᵀQ(ε)s with ε = 1e-3 of the bounding-box diagonal, diagonal included (a constant "
+            "E = sᵀQ(ε)s with ε = " + ", ".join(sorted({f"{r.eps_rel:g}" for r in results}))
+            + " of the bounding-box diagonal, diagonal included (a constant "
             "regularized self-energy); Ẽ = Σ_{i<j} s_i s_j Q_ij is the paper's energy without the "
             "diagonal. 'argmin = truth' is up to a global flip (the energy cannot see it); accuracy is "
             "area- (length-) weighted after choosing the sign by the winding number. minimizers counts "
@@ -130,7 +131,7 @@ def explain(r) -> str:
                      "those entries are infinite in the paper's formulation. With ε, the ln(1/ε)·Λ term "
                      "dominates and makes coincident boundaries cancel first (edge consistency, MATH.md §5); "
                      "the finite part Q_fin alone "
-                     + ("also gives the truth." if r.finite_part_argmin_is_truth else
+                     + ("also gives the truth." if r.finite_part_standing == r.standing else
                         "does not give the truth, so the result depends on how the divergent entries are "
                         "treated: dropping them, as 'keeping the finite entries' would, loses the information "
                         "that orients this case."))
@@ -138,11 +139,11 @@ def explain(r) -> str:
         parts.append("No two patch boundaries coincide (Λ has no off-diagonal entry), so our Q(ε) differs from "
                      "the paper's converged finite entries only by O(ε²) off the diagonal and by a constant on it: "
                      "the regularization cannot be the source of any difference here"
-                     + (", and Q_fin gives the same verdict." if r.finite_part_argmin_is_truth == r.argmin_is_truth
+                     + (", and Q_fin gives the same verdict." if r.finite_part_standing == r.standing
                         else "; yet Q_fin's verdict differs, so the O(ε²) terms matter at this ε."))
-    flips = [e for e, v in r.eps_verdicts.items() if v != r.argmin_is_truth]
-    if flips:
-        parts.append("The verdict depends on ε: it changes at ε = " + ", ".join(f"{e:g}" for e in flips) + ".")
+    changes = [f"{e:g} ({v})" for e, v in r.eps_standings.items() if v != r.standing]
+    if changes:
+        parts.append("The verdict depends on ε: the truth's standing changes at ε = " + ", ".join(changes) + ".")
     verdict = r.verdict
     if verdict == "holds":
         parts.append("The paper's claim holds.")
@@ -236,7 +237,8 @@ def run_reproduce(out_dir, *, quick=False, seeds=None, progress=None) -> dict:
         "",
         "Takayama, Jacobson, Kavan, Sorkine-Hornung: *Consistently orienting facets in polygon meshes by "
         "minimizing the Dirichlet energy of generalized winding numbers*. Every case below is generated "
-        "with ground truth, assembled with the boundary method (ε = 1e-3 of the bounding-box diagonal, "
+        "with ground truth, assembled with the boundary method (ε = "
+        + ", ".join(sorted({f"{r.eps_rel:g}" for r in results})) + " of the bounding-box diagonal, "
         "MATH.md §5) and minimized by exhaustive search, as in the paper.",
         "",
         f"Regenerate with `qubo-bench reproduce -o {out_dir}"

@@ -16,7 +16,7 @@ from qubo_bench.energy import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.orientation import face_flips, outward_spins
 from qubo_bench.report.curves_data import Curve, Series
-from qubo_bench.report.paper_cases import brute_force, exact_solver, spins_of_flips
+from qubo_bench.report.paper_cases import brute_force, exact_solver, spins_of_flips, truth_standing
 from qubo_bench.report.writers import Column, Table
 
 __all__ = ["Sweep", "SWEEPS", "QUICK_SWEEPS", "run_sweep", "sweep_table", "sweep_curve"]
@@ -70,10 +70,9 @@ QUICK_SWEEPS = (
 def run_sweep(sweep: Sweep, seeds, *, solver=None) -> list:
     """One row per (value, seed): n, whether the truth minimizes E, and the optimum's accuracy.
 
-    "The truth minimizes E" is decided on energies, E(truth) ≤ E* + tolerance
-    (:func:`qubo_bench.scoring.reached_reference`), not on the one minimizer brute force returns:
-    closed parts have zero rows, so their orientation ties and the returned minimizer orients them
-    arbitrarily.
+    "The truth minimizes E" is :func:`~qubo_bench.report.paper_cases.truth_standing`: decided on
+    energies, not on the one minimizer brute force returns (closed parts have zero rows, so their
+    orientation ties and the returned minimizer orients them arbitrarily).
 
     Returns
     -------
@@ -91,16 +90,14 @@ def run_sweep(sweep: Sweep, seeds, *, solver=None) -> list:
             problem = model.problem
             spins, energy, degeneracy = brute_force(problem, solver)
             truth_spins, _ = spins_of_flips(model.patches, instance.truth_flipped)
-            minimizer = scoring.reached_reference(problem.energy(truth_spins), energy,
-                                                  scoring.energy_scale(problem.Q))
+            standing = truth_standing(problem, truth_spins, energy, degeneracy)
             spins, _ = outward_spins(instance, model.patches, spins)
             flipped = face_flips(model.patches, spins)
             weights = scoring.face_measures(instance.vertices, instance.faces)
             scores = scoring.ground_truth_scores(flipped, instance.truth_flipped, weights)
             rows.append({
                 "family": sweep.family, "knob": sweep.knob, "value": value, "seed": seed,
-                "n": problem.n, "truth_is_minimizer": bool(minimizer),
-                "unique_truth": bool(minimizer and degeneracy <= 2),
+                "n": problem.n, "truth_is_minimizer": standing != "no", "unique_truth": standing == "yes",
                 "accuracy": scores["accuracy"], "accuracy_up_to_flip": scores["accuracy_up_to_flip"],
             })
     return rows

@@ -130,6 +130,18 @@ _LATEX_SPECIAL = {
     "±": r"$\pm$",
     "×": r"$\times$",
     "−": "-",
+    "ᵀ": r"$^\top$",
+    "Ẽ": r"$\tilde{E}$",
+    "Σ": r"$\Sigma$",
+    "·": r"$\cdot$",
+    "∈": r"$\in$",
+    "ⁿ": r"$^n$",
+    "²": r"$^2$",
+    "…": r"\ldots{}",
+    "ρ": r"$\rho$",
+    "τ": r"$\tau$",
+    "→": r"$\to$",
+    "§": r"\S{}",
 }
 
 
@@ -140,8 +152,14 @@ def latex_escape(text: str) -> str:
     return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
 
 
+#: Tables with more columns than this are scaled to the text width in LaTeX.
+WIDE_TABLE_COLUMNS = 8
+
+
 def to_latex(table: Table) -> str:
-    """The table as a LaTeX ``table`` with a booktabs ``tabular`` (needs ``\\usepackage{booktabs}``)."""
+    """The table as a LaTeX ``table`` with a booktabs ``tabular`` (needs ``\\usepackage{booktabs}``;
+    tables wider than :data:`WIDE_TABLE_COLUMNS` columns are wrapped in ``\\resizebox``, which needs
+    ``graphicx``)."""
     spec = "".join("l" if _is_text_column(table, c) else "r" for c in table.columns)
     out = io.StringIO()
     out.write("\\begin{table}[t]\n\\centering\n")
@@ -150,12 +168,18 @@ def to_latex(table: Table) -> str:
         caption += " " + " ".join(latex_escape(n) for n in table.notes)
     out.write(f"\\caption{{{caption}}}\n")
     out.write(f"\\label{{tab:{table.name}}}\n")
+    wide = len(table.columns) > WIDE_TABLE_COLUMNS
+    if wide:  # scale to the text width (needs \usepackage{graphicx})
+        out.write("\\resizebox{\\textwidth}{!}{%\n")
     out.write(f"\\begin{{tabular}}{{{spec}}}\n\\toprule\n")
     out.write(" & ".join(latex_escape(c.header) for c in table.columns) + " \\\\\n\\midrule\n")
     for row in table.rows:
         cells = [latex_escape(format_value(row.get(c.key), c.fmt)) for c in table.columns]
         out.write(" & ".join(cells) + " \\\\\n")
-    out.write("\\bottomrule\n\\end{tabular}\n\\end{table}\n")
+    out.write("\\bottomrule\n\\end{tabular}\n")
+    if wide:
+        out.write("}\n")
+    out.write("\\end{table}\n")
     return out.getvalue()
 
 
