@@ -101,6 +101,11 @@ def run(args) -> int:
         weld = 0.0
     work, kept = _welded_for_orienting(instance, weld)
     read_time = time.perf_counter() - start
+    if weld is None and instance.dim == 3:
+        duplicates = len(instance.vertices) - len(np.unique(instance.vertices, axis=0))
+        if duplicates:
+            say(f"note: {duplicates} vertices repeat others' positions exactly; faces there do not "
+                "connect (more patches); --weld 0 merges them")
     large = work.n_faces >= LARGE_INPUT_FACES
     if args.baseline is None:
         from qubo_bench.orienters.energy import orient_by_energy
