@@ -60,8 +60,12 @@ class Orienter:
 
     @property
     def label(self) -> str:
-        """``name[k=v,...]``, BenchOpt style, for tables."""
-        params = ",".join(f"{k}={v}" for k, v in self.get_params().items())
+        """``name[k=v,...]``, BenchOpt style, for tables: the parameters that differ from their defaults."""
+        defaults = {
+            p.name: p.default for p in inspect.signature(type(self).__init__).parameters.values() if p.name != "self"
+        }
+        changed = {k: v for k, v in self.get_params().items() if defaults.get(k, inspect.Parameter.empty) != v}
+        params = ",".join(f"{k}={v}" for k, v in changed.items())
         return f"{self.name}[{params}]" if params else self.name
 
     def orient(self, instance: Instance, *, seed=None) -> OrientResult:
