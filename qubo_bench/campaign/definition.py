@@ -47,7 +47,7 @@ _ASSEMBLY_KEYS = {"method": str, "eps": float, "order": int}
 _INSTANCE_SOURCES = ("family", "meshes", "problems")
 _INSTANCE_KEYS = {
     "family": str, "meshes": list, "problems": list, "seeds": list, "params": dict, "grid": dict,
-    "index": list, "weld": float, "label": str,
+    "index": list, "weld": float, "label": str, "repetitions": int,
 }
 _SOLVER_KEYS = {
     "name": str, "params": dict, "grid": dict, "repetitions": int, "seeds": list, "time_limit": float,
@@ -55,6 +55,8 @@ _SOLVER_KEYS = {
 }
 _TOP_KEYS = {"campaign": dict, "assembly": dict, "instances": list, "solvers": list, "orienters": list}
 _RANDOM_ISING_PARAMS = {"n", "density", "field"}
+#: Number-valued keys for which 0 is meaningful (``weld = 0`` merges exact duplicates only).
+_NON_NEGATIVE_KEYS = {"weld"}
 
 
 def canonical_json(value) -> str:
@@ -249,7 +251,10 @@ def _check_table(ctx: _Context, data: dict, allowed: dict, table, index) -> None
             ok = True
         if not ok:
             raise ctx.error(f"must be {_type_name(expected())}, got {_type_name(value)} {value!r}", table, index, key)
-        if expected is float and not (math.isfinite(value) and value > 0):
+        if expected is float and key in _NON_NEGATIVE_KEYS:
+            if not (math.isfinite(value) and value >= 0):
+                raise ctx.error(f"must be a non-negative number, got {value!r}", table, index, key)
+        elif expected is float and not (math.isfinite(value) and value > 0):
             raise ctx.error(f"must be a positive number, got {value!r}", table, index, key)
         if expected is int and key in ("repetitions",) and value < 1:
             raise ctx.error(f"must be at least 1, got {value!r}", table, index, key)
@@ -341,7 +346,7 @@ def _parse_instances(ctx, entries, base_dir) -> list:
                                         "instances", index, "params")
                 for seed in seeds:
                     label = format_label(family, {**params, "seed": seed})
-                    specs.append(InstanceSpec("family", family, entry.get("label", label),
+                    specs.append(InstanceSpec("family", family, label,
                                               {"family": family, "seed": seed, "params": params}))
         elif source == "meshes":
             for path in _resolve_paths(ctx, entry["meshes"], base_dir, "instances", index, "meshes"):
@@ -355,10 +360,12 @@ def _parse_instances(ctx, entries, base_dir) -> list:
                     label = os.path.basename(path) + (f"#{problem_index}" if problem_index is not None else "")
                     specs.append(InstanceSpec("problem", entry.get("label", "qubo"), label,
                                               {"path": os.path.abspath(path), "index": problem_index}))
-        for key in ("index", "weld"):
-            if key in entry and source != {"index": "problems", "weld": "meshes"}[key]:
-                raise ctx.error(f"only applies to {'problems' if key == 'index' else 'meshes'} entries",
-                                "instances", index, key)
+        applicability = (("index", ("problems",)), ("weld", ("meshes",)), ("label", ("meshes", "problems")),
+                         ("seeds", ("family",)), ("repetitions", ("family",)), ("params", ("family",)),
+                         ("grid", ("family",)))
+        for key, applies_to in applicability:
+            if key in entry and source not in applies_to:
+                raise ctx.error(f"only applies to {' and '.join(applies_to)} entries", "instances", index, key)
     return specs
 
 
