@@ -148,3 +148,20 @@ def test_dry_run_validates_without_running(tmp_path, capsys):
     assert not (tmp_path / "r.sqlite").exists()
     assert main(["run", str(path), "--workers", "0", "--dry-run"]) == 2
     assert "--workers must be a positive integer" in capsys.readouterr().err
+
+
+def test_documented_example_parses(tmp_path):
+    docs = os.path.join(os.path.dirname(TESTS), "docs", "campaigns.md")
+    with open(docs, encoding="utf-8") as handle:
+        text = handle.read()
+    example = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    for name in ("meshes/a.obj", "bunny.ply", "data/bqp50.txt"):  # the files it names, empty
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("")
+    example = example.replace("my_package.solvers:TabuSolver", "campaign_solvers:InstantSolver")
+    campaign = parse_campaign(example, path="example.toml", base_dir=str(tmp_path))
+    assert campaign.references == ("exhaustive", "neal")
+    labels = [s.label for s in campaign.solvers]
+    assert "neal[num_reads=10]" in labels and "neal" in labels  # 100 reads and 1000 sweeps are the defaults
+    sources = [spec.source for spec in campaign.instances]
+    assert sources.count("family") == 8 and sources.count("mesh") == 2 and sources.count("problem") == 3
