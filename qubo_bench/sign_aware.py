@@ -13,18 +13,22 @@ votes of the patches (:func:`qubo_bench.orienters.ray_visibility.visibility_vote
   and are left to the Dirichlet energy.
 - r_i, patch i's coupling mass, makes λ scale-free: flipping patch i alone changes sᵀQs by at
   most 4·r_i and hᵀs by 2·λ·|v_i|·r_i, so for λ ≥ 2 a unanimous vote (|v_i| = 1) outweighs any
-  Dirichlet pull on a lone patch. Votes are rarely unanimous (a partly buried patch sees out from
-  part of its area only), so the default λ = 4 lets a vote of |v_i| ≥ ½ win. It was chosen from a
-  sweep λ ∈ {0.5, 1, 2, 4, 8} over the generated families (docs/orient.md): λ ≤ 2 still leaves
-  attachments misoriented, λ ≥ 4 restores every one, and no family got worse.
+  Dirichlet pull on a lone patch. Votes are rarely unanimous: a partly buried patch sees out from
+  part of its area only, and on sparse, gappy geometry both sides of a patch see out through the
+  holes, leaving votes of |v_i| ≈ 0.1. The default λ = 16 lets a vote of |v_i| ≥ 1/8 win. It was
+  chosen from sweeps over the generated families and wide-gap variants of gaps3d (docs/orient.md):
+  λ ≤ 2 leaves attachments misoriented, λ = 4 still follows the Dirichlet energy's errors on a torus
+  with wide gaps (worst 0.56), λ = 16 restores all but 0.2 % of one union's area, and λ = 64 starts
+  to follow the noise of weak votes.
   The diagonal is left out: it is a constant, s_i² = 1.
 - A closed patch has a zero row (MATH.md §3). Its r_i is replaced by the mean of the non-zero
   ones (1 when every row is zero), so its sign is set by visibility alone; nothing else depends
   on it, so any positive weight gives the same minimizer.
 
-Only inside-out evidence is penalized: rays that escape from a patch's back. Overlapping parts
-(w = 2 where a hand-made model's pieces interpenetrate) see no outside from their buried parts and
-are not pushed either way, which is the caution of MATH.md §9 about priors of the form w ∈ [0, 1].
+The field acts only through what is seen from outside: a patch is pushed towards the side from
+which more of its rays escape. Overlapping parts (w = 2 where a hand-made model's pieces
+interpenetrate) see no outside from their buried parts and are not pushed either way, which is the
+caution of MATH.md §9 about priors of the form w ∈ [0, 1].
 
 **Winding prior** (``dirichlet+winding``, for comparison). A quadratic term in the winding number
 w_s = Σ_i s_i w_i, averaged over P points drawn uniformly in the bounding box (padded by 10 %)::
@@ -51,7 +55,7 @@ __all__ = [
     "sign_aware_problem", "winding_moments", "winding_prior_problem",
 ]
 
-DEFAULT_LAMBDA = 4.0
+DEFAULT_LAMBDA = 16.0
 DEFAULT_MU = 1.0
 DEFAULT_PRIOR_POINTS = 4096
 #: Padding of the sampling box of the winding prior, relative to the bounding box's extent.

@@ -27,7 +27,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--param", action="append", default=[], metavar="K=V",
                         help="solver parameter, repeatable (as for 'qubo-bench solve')")
     parser.add_argument("--eps", type=float, default=None, help="softening length relative to the bounding-box diagonal")
-    parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 4)")
+    parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 16)")
     parser.add_argument("--mu", type=float, default=None, help="prior weight μ of the dirichlet+winding energy (default 1)")
     parser.add_argument("--time-limit", type=float, default=None, help="solver time limit in seconds")
     parser.add_argument("--seed", type=int, default=0, help="seed for the solver and the rays (default 0)")

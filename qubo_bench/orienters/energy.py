@@ -181,7 +181,7 @@ class SignAwareOrienter(DirichletOrienter):
     solver, solver_params, eps, method, time_limit
         As for :class:`DirichletOrienter`.
     lam : float
-        λ, the weight of a patch's visibility vote relative to its coupling mass (default 4).
+        λ, the weight of a patch's visibility vote relative to its coupling mass (default 16).
     rays_per_patch : int
         Rays per patch for the votes.
     """
