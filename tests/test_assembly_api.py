@@ -160,14 +160,22 @@ def test_cli_writes_every_format(tmp_path, capsys):
     (["--method", "quadrature", "--order", "99"], "--order for the quadrature method"),
     (["--format", "csv"], "unknown --format"),
 ])
-def test_cli_bad_input_is_one_line(tmp_path, args, message):
+def test_cli_bad_input_is_one_line(tmp_path, capsys, args, message):
     source = tmp_path / "gaps.npz"
     save_instance(Instance(*sphere_with_gaps(subdivisions=1, gap=0.2)), source)
-    run = subprocess.run([sys.executable, "-m", "qubo_bench", "assemble", str(source), "-o", str(tmp_path / "x.npz"), *args],
-                         capture_output=True, text=True)
-    assert run.returncode == 2
-    lines = run.stderr.strip().splitlines()
+    assert cli_main(["assemble", str(source), "-o", str(tmp_path / "x.npz"), *args]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0]
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_console_entry_point_reports_one_line(tmp_path):
+    source = tmp_path / "gaps.npz"
+    save_instance(Instance(*sphere_with_gaps(subdivisions=1, gap=0.2)), source)
+    run = subprocess.run([sys.executable, "-m", "qubo_bench", "assemble", str(source), "-o", str(tmp_path / "x.npz"),
+                          "--eps", "-1"], capture_output=True, text=True)
+    assert run.returncode == 2 and run.stderr.strip() == (
+        "qubo-bench: error: eps must be a finite number > 0 (relative to the bounding-box diagonal), got -1.0")
 
 
 def test_cli_refuses_a_file_without_geometry(tmp_path, capsys):
