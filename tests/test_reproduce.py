@@ -119,3 +119,14 @@ def test_cli_reproduce(tmp_path, capsys):
     assert main(["reproduce", "-o", str(tmp_path / "cli"), "--quick", "--seeds", "1", "-q"]) == 0
     assert "the paper's claim holds on" in capsys.readouterr().out
     assert main(["reproduce", "-o", str(tmp_path / "bad"), "--quick", "--seeds", "0"]) == 2
+
+
+def test_wilson_interval_reference_values():
+    from qubo_bench.report.sweep import wilson_interval
+
+    # Reference values (Wilson 1927; e.g. statsmodels proportion_confint(method="wilson")).
+    assert wilson_interval(1, 10) == pytest.approx((0.017876, 0.404150), abs=1e-6)
+    low, high = wilson_interval(0, 12)
+    assert low == pytest.approx(0.0, abs=1e-12) and high == pytest.approx(0.242494, abs=1e-6)
+    assert wilson_interval(12, 12)[1] == 1.0
+    assert all(np.isnan(wilson_interval(0, 0)))

@@ -257,7 +257,7 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     lines += _figure_section(curves_drawn)
     if gallery_lines:
         lines += ["## Galleries", ""] + gallery_lines
-    lines += ["## What the campaign was", ""]
+    lines += ["## What the campaign was", ""] + tables.campaign_setup(results.runs, results.instances) + [""]
     for table in campaign:
         lines += [f"### {table.title}", "", to_markdown(table)]
     readme = os.path.join(out_dir, "README.md")

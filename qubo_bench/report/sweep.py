@@ -19,7 +19,7 @@ from qubo_bench.report.curves_data import Curve, Series
 from qubo_bench.report.paper_cases import brute_force, exact_solver, spins_of_flips, truth_standing
 from qubo_bench.report.writers import Column, Table
 
-__all__ = ["Sweep", "SWEEPS", "QUICK_SWEEPS", "run_sweep", "sweep_table", "sweep_curve"]
+__all__ = ["Sweep", "SWEEPS", "QUICK_SWEEPS", "run_sweep", "sweep_table", "sweep_curve", "wilson_interval"]
 
 
 @dataclass(frozen=True)
@@ -103,6 +103,27 @@ def run_sweep(sweep: Sweep, seeds, *, solver=None) -> list:
     return rows
 
 
+#: Normal quantile of the 95 % Wilson interval.
+WILSON_Z = 1.959963984540054
+
+
+def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple:
+    """Wilson score interval of a binomial proportion (well behaved at 0 and 1, unlike Wald's).
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        (NaN, NaN) when there are no trials.
+    """
+    if trials == 0:
+        return (float("nan"), float("nan"))
+    p = successes / trials
+    denominator = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denominator
+    half = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
+    return (float(max(0.0, centre - half)), float(min(1.0, centre + half)))
+
+
 def _aggregate(rows):
     groups = {}
     for row in rows:
@@ -113,6 +134,8 @@ def _aggregate(rows):
             "family": family, "knob": knob, "value": value, "seeds": len(group),
             "n": f"{min(r['n'] for r in group)}–{max(r['n'] for r in group)}",
             "share_truth": float(np.mean([r["truth_is_minimizer"] for r in group])),
+            "share_low": wilson_interval(sum(r["truth_is_minimizer"] for r in group), len(group))[0],
+            "share_high": wilson_interval(sum(r["truth_is_minimizer"] for r in group), len(group))[1],
             "share_unique": float(np.mean([r["unique_truth"] for r in group])),
             "accuracy_up_to_flip": float(np.mean([r["accuracy_up_to_flip"] for r in group])),
             "worst_accuracy_up_to_flip": float(np.min([r["accuracy_up_to_flip"] for r in group])),
@@ -131,6 +154,7 @@ def sweep_table(rows) -> Table:
         columns=[Column("family", "family", ""), Column("knob", "knob", ""), Column("value", "value", ".3g"),
                  Column("seeds", "seeds", "d"), Column("n", "n", ""),
                  Column("share_truth", "truth minimizes E", ".2f"),
+                 Column("share_low", "95 % low", ".2f"), Column("share_high", "95 % high", ".2f"),
                  Column("share_unique", "… uniquely", ".2f"),
                  Column("accuracy_up_to_flip", "mean acc. (up to flip)", ".3f"),
                  Column("worst_accuracy_up_to_flip", "worst acc. (up to flip)", ".3f")],
@@ -149,7 +173,8 @@ def sweep_curve(sweeps, rows, group: str) -> Curve:
         if not points:
             continue
         series.append(Series(f"{sweep.family} ({sweep.label})", [p["value"] for p in points],
-                             [p["share_truth"] for p in points]))
+                             [p["share_truth"] for p in points], [p["share_low"] for p in points],
+                             [p["share_high"] for p in points]))
         labels.append(sweep.label)
     seeds = max((r["seeds"] for r in aggregated), default=0)
     return Curve(
@@ -161,5 +186,5 @@ def sweep_curve(sweeps, rows, group: str) -> Curve:
         xscale="log" if group == "attachment size" else "linear",
         ylim=(-0.03, 1.03),
         note=f"Exhaustive minimization, up to {seeds} seeds per point: E(truth) ≤ E* + tolerance (truth up to a "
-             "global flip).",
+             "global flip). Band: 95 % Wilson interval.",
     )

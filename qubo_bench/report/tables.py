@@ -10,7 +10,7 @@ from qubo_bench import scoring
 from qubo_bench.report.writers import Column, Table
 
 __all__ = ["summary", "per_instance", "per_solver_instance", "campaign_instances", "campaign_solvers",
-           "environments", "json_key", "accuracy_by_method", "orienter_acceptance"]
+           "environments", "params_text", "accuracy_by_method", "orienter_acceptance", "campaign_setup"]
 
 SUMMARY_HEADERS = {
     "family": Column("family", "family", ""),
@@ -119,6 +119,27 @@ def _instance_params(record) -> dict:
     return {k: v for k, v in params.items() if isinstance(v, (int, float, str, bool))}
 
 
+def _sorted_values(values) -> list:
+    """Numbers in numeric order, then everything else by its text."""
+    numbers = sorted(v for v in values if isinstance(v, (int, float)) and not isinstance(v, bool))
+    return numbers + sorted((v for v in values if v not in numbers), key=str)
+
+
+def campaign_setup(runs, instances) -> list:
+    """Lines on the campaign as a whole: its name, the assembly options, the time limits."""
+    names = sorted({r.get("campaign") for r in runs if r.get("campaign")})
+    assembly = sorted({(a.get("method"), a.get("eps_rel"), a.get("order"))
+                       for a in ((i.get("meta") or {}).get("assembly") for i in instances.values())
+                       if isinstance(a, dict)}, key=str)
+    limits = _span(r.get("time_limit") for r in runs)
+    lines = [f"- Campaign: {', '.join(f'`{n}`' for n in names) or '—'}; time limit per run: {limits} s."]
+    for method, eps, order in assembly:
+        lines.append(f"- Assembly: {method} method, ε = {eps:g} of the bounding-box diagonal"
+                     + (f", order {order}" if order is not None else "") + "." if eps is not None
+                     else f"- Assembly: {method} method.")
+    return lines
+
+
 def campaign_instances(instances) -> Table:
     """Instance sets by family: how many, dimension, n and face ranges, seeds and parameter values."""
     by_family = {}
@@ -138,7 +159,7 @@ def campaign_instances(instances) -> Table:
             "n": _span(r.get("n") for r in records),
             "faces": _span(r.get("n_faces") for r in records),
             "seeds": _span(s for s in seeds if isinstance(s, int)),
-            "parameters": "; ".join(f"{k} ∈ {{{', '.join(map(str, sorted(v, key=str)))}}}"
+            "parameters": "; ".join(f"{k} ∈ {{{', '.join(map(str, _sorted_values(v)))}}}"
                                     for k, v in sorted(params.items())) or "—",
         })
     return Table(
@@ -162,7 +183,7 @@ def campaign_solvers(runs) -> Table:
         statuses = {}
         for run in group:
             statuses[run["status"]] = statuses.get(run["status"], 0) + 1
-        params = {json_key(run.get("params")) for run in group}
+        params = {params_text(run.get("params")) for run in group}
         rows.append({
             "solver": label,
             "kind": group[0].get("kind", "solver"),
@@ -185,7 +206,7 @@ def campaign_solvers(runs) -> Table:
     )
 
 
-def json_key(params) -> str:
+def params_text(params) -> str:
     """Parameters as a short ``k=v`` string, sorted by key (``—`` when there are none)."""
     if not params:
         return "—"
