@@ -120,10 +120,9 @@ def measure_speedup(tmp: str, trials: int = 3) -> dict:
         one_times.append(timings[1])
         two_times.append(timings[2])
         same = same and energies[1] == energies[2]
-    ratios = sorted(a / b for a, b in zip(one_times, two_times))
-    return {"runs": outcome.ran, "one_worker_s": float(np.median(one_times)),
-            "two_workers_s": float(np.median(two_times)), "speedup": ratios[len(ratios) // 2],
-            "identical_energies": same}
+    one, two = float(np.median(one_times)), float(np.median(two_times))
+    return {"runs": outcome.ran, "one_worker_s": one, "two_workers_s": two, "speedup": one / two,
+            "trials": list(zip(one_times, two_times)), "identical_energies": same}
 
 
 def measure_default(tmp: str) -> dict:
@@ -147,9 +146,10 @@ def main(argv=None) -> int:
               f"then {overhead['overhead_per_run_ms']:.1f} ms per run "
               f"({overhead['overhead_per_run_incl_startup_ms']:.1f} ms including the start-up)")
         speedup = measure_speedup(tmp)
-        print(f"speed-up: {speedup['runs']} neal runs, median of 3 alternating trials: 1 worker "
+        trials = ", ".join(f"{a:.2f}/{b:.2f}" for a, b in speedup["trials"])
+        print(f"speed-up: {speedup['runs']} neal runs, medians of 3 alternating trials: 1 worker "
               f"{speedup['one_worker_s']:.2f} s, 2 workers {speedup['two_workers_s']:.2f} s -> x{speedup['speedup']:.2f} "
-              f"(identical energies: {speedup['identical_energies']})")
+              f"(trials, 1/2 workers: {trials}; identical energies: {speedup['identical_energies']})")
         if args.default:
             result = measure_default(tmp)
             print(f"default campaign: {result['wall_s']:.1f} s wall (exit {result['exit']}); {' '.join(result['summary'])}")
