@@ -21,6 +21,7 @@ from qubo_bench.energy import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.orientation import face_flips, outward_spins
 from solvers.harness import run as run_solver
+from solvers.registry import make_solver
 from solvers.problem import IsingProblem
 
 __all__ = ["Case", "CaseResult", "CASES", "QUICK_CASES", "EPS_VALUES", "analyse_case", "spins_of_flips",
@@ -101,15 +102,13 @@ QUICK_CASES = (
 )
 
 
+#: Largest n the reproduction minimizes exhaustively (2^(n−1) assignments).
+MAX_EXHAUSTIVE_N = 30
+
+
 def exact_solver():
     """The exhaustive solver (the paper's brute force), from the solver registry."""
-    try:
-        from solvers.registry import get_solver
-    except ImportError:  # the registry is optional here: the exhaustive solver is built in
-        from solvers.exhaustive import ExhaustiveSolver
-
-        return ExhaustiveSolver(max_n=30)
-    return get_solver("exhaustive", max_n=30)
+    return make_solver("exhaustive", max_n=MAX_EXHAUSTIVE_N)
 
 
 def brute_force(problem: IsingProblem, solver=None):
