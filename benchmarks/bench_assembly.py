@@ -91,8 +91,14 @@ def neighbourhood(instance, patches, size: int = 6):
             remap[patches.boundary_patch[edges]], size)
 
 
-def compare_methods(name, instance, repeats, max_full_points):
-    """Boundary vs facet quadrature at matched accuracy on one instance."""
+def compare_methods(name, instance, repeats, max_full_points, degrees=QUADRATURE_DEGREES, timed_degrees=(1, 4)):
+    """Boundary vs facet quadrature at matched accuracy on one instance.
+
+    The quadrature's error by degree is measured on the neighbourhood of one patch (its nearest
+    pairs, the worst ones); its full-instance time is measured at ``timed_degrees`` and at the
+    matched degree when that has at most ``max_full_points`` rule points, else extrapolated with
+    the linear model t = a + b·(points) fitted to the timed degrees (never below the slowest).
+    """
     patches = extract_patches(instance)
     row = {"instance": name, "faces": instance.n_faces, "patches": patches.n_patches,
            "boundary_segments": len(patches.boundary_edges)}
@@ -102,36 +108,41 @@ def compare_methods(name, instance, repeats, max_full_points):
     row.update(boundary_time=t_boundary, boundary_time_default_eps=t_default_eps,
                boundary_error=offdiagonal_error(result.Q, reference), segment_pairs=result.info["n_pairs"])
 
-    # quadrature accuracy by degree, on the neighbourhood of one patch (its worst pairs)
     faces, face_patch, edges, edge_patch, n = neighbourhood(instance, patches)
     local_reference = assembly.boundary_matrix_3d(instance.vertices, edges, edge_patch, n, eps=COMPARISON_EPS,
                                                   order=16).Q
     local_boundary = assembly.boundary_matrix_3d(instance.vertices, edges, edge_patch, n, eps=COMPARISON_EPS).Q
     row["boundary_error_local"] = offdiagonal_error(local_boundary, local_reference)
     ladder = []
-    for degree in QUADRATURE_DEGREES:
+    for degree in degrees:
         Q = quadrature(instance, patches, degree, faces, face_patch, n).Q
         points = len(assembly.triangle_rule(degree)[1])
         ladder.append({"degree": degree, "points": points, "error_local": offdiagonal_error(Q, local_reference)})
     row["quadrature_ladder"] = ladder
     matched = next((step for step in ladder if step["error_local"] <= row["boundary_error_local"]), None)
 
-    # full-instance quadrature: measured at degree 1 and 4, per-point cost, then the matched degree
-    t1, q1 = median_time(lambda: quadrature(instance, patches, 1), 1)
-    t4, q4 = median_time(lambda: quadrature(instance, patches, 4), 1)
-    row.update(quadrature_pairs=q1.info["n_pairs"], quadrature_time_deg1=t1, quadrature_time_deg4=t4,
-               quadrature_error_deg1=offdiagonal_error(q1.Q, reference), quadrature_error_deg4=offdiagonal_error(q4.Q, reference))
-    seconds_per_point = t4 / len(assembly.triangle_rule(4)[1])
+    timed = []
+    for degree in timed_degrees:
+        seconds, q = median_time(lambda: quadrature(instance, patches, degree), 1)
+        timed.append({"degree": degree, "points": len(assembly.triangle_rule(degree)[1]), "seconds": seconds,
+                      "error": offdiagonal_error(q.Q, reference)})
+        row["quadrature_pairs"] = q.info["n_pairs"]
+    row["quadrature_timed"] = timed
+    slope, intercept = np.polyfit([t["points"] for t in timed], [t["seconds"] for t in timed], 1)
     target = matched if matched is not None else ladder[-1]
     row["matched_degree"] = target["degree"]
+    row["matched_points"] = target["points"]
     row["matched_reached"] = matched is not None
     if target["points"] <= max_full_points:
         t_matched, q_matched = median_time(lambda: quadrature(instance, patches, target["degree"]), 1)
         row.update(quadrature_time_matched=t_matched, quadrature_time_matched_measured=True,
                    quadrature_error_matched=offdiagonal_error(q_matched.Q, reference))
     else:
-        row.update(quadrature_time_matched=seconds_per_point * target["points"], quadrature_time_matched_measured=False,
-                   quadrature_error_matched=target["error_local"])
+        # time grows with the points; a noisy fit must not extrapolate below the slowest timing
+        slowest = max(t["seconds"] for t in timed)
+        extrapolated = intercept + slope * target["points"] if slope > 0 else slowest
+        row.update(quadrature_time_matched=float(max(extrapolated, slowest)),
+                   quadrature_time_matched_measured=False, quadrature_error_matched=target["error_local"])
     row["speedup_matched"] = row["quadrature_time_matched"] / t_boundary
     return row
 
@@ -163,8 +174,10 @@ def scaling(levels, repeats):
         rows.append({"level": level, "faces": instance.n_faces, "segments": len(patches.boundary_edges), "seconds": seconds,
                      "pairs": result.info["n_pairs"]})
     segments = np.log([r["segments"] for r in rows])
-    slope = float(np.polyfit(segments, np.log([r["seconds"] for r in rows]), 1)[0])
-    return {"rows": rows, "loglog_slope": slope}
+    seconds = np.log([r["seconds"] for r in rows])
+    slope = float(np.polyfit(segments, seconds, 1)[0])
+    last = float((seconds[-1] - seconds[-2]) / (segments[-1] - segments[-2]))
+    return {"rows": rows, "loglog_slope": slope, "loglog_slope_largest_two": last}
 
 
 def warm_up():
@@ -182,6 +195,9 @@ def main(argv=None):
     parser.add_argument("--max-full-points", type=int, default=25,
                         help="run the full-instance quadrature at the matched degree only up to this many points per "
                         "facet; beyond, extrapolate from the measured per-point cost (default 25)")
+    parser.add_argument("--large", action="store_true",
+                        help="also compare on the separated instance at icosphere level 6 (~44 000 faces; quadrature "
+                        "timed at degrees 1 and 2 only, its matched time extrapolated)")
     parser.add_argument("--json", default=None, help="write the results to this JSON file")
     args = parser.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 5)
@@ -195,6 +211,9 @@ def main(argv=None):
         compare_methods("separated", voronoi_sphere(5, gap=0.12), repeats, args.max_full_points),
         compare_methods("touching", voronoi_sphere(5, gap=0.03), repeats, args.max_full_points),
     ]
+    if args.large:
+        results["comparison"].append(compare_methods("separated-large", voronoi_sphere(6, gap=0.12), repeats, 0,
+                                                     degrees=(1, 2, 4, 6, 8, 10), timed_degrees=(1, 2)))
     results["throughput"] = throughput(voronoi_sphere(5, gap=0.12), repeats)
     results["scaling"] = scaling((3, 4, 5) if args.quick else (3, 4, 5, 6), repeats)
     results["machine"]["load_average_after"] = os.getloadavg()
@@ -216,11 +235,12 @@ def report(results):
         print("  facet quadrature, error on the neighbourhood of patch 0 by degree:")
         for step in row["quadrature_ladder"]:
             print(f"    degree {step['degree']:2d} ({step['points']:3d} points): {step['error_local']:.1e}")
-        print(f"  facet quadrature full instance: degree 1 {row['quadrature_time_deg1']:.2f} s (error {row['quadrature_error_deg1']:.1e}), "
-              f"degree 4 {row['quadrature_time_deg4']:.2f} s (error {row['quadrature_error_deg4']:.1e})")
-        how = "measured" if row["quadrature_time_matched_measured"] else "extrapolated from the per-point cost"
+        timed = ", ".join(f"degree {t['degree']} {t['seconds']:.2f} s (error {t['error']:.1e})" for t in row["quadrature_timed"])
+        print(f"  facet quadrature, full instance: {timed}")
+        how = "measured" if row["quadrature_time_matched_measured"] else "extrapolated linearly in the rule points"
         reached = "matches the boundary error" if row["matched_reached"] else "still short of the boundary error (lower bound)"
-        print(f"  matched accuracy: degree {row['matched_degree']} {reached}: {row['quadrature_time_matched']:.1f} s ({how}), "
+        print(f"  matched accuracy: degree {row['matched_degree']} ({row['matched_points']} points) {reached}: "
+              f"{row['quadrature_time_matched']:.1f} s ({how}), "
               f"error {row['quadrature_error_matched']:.1e}")
         print(f"  speed-up of the boundary method at matched accuracy: {row['speedup_matched']:.0f}x")
     t = results["throughput"]
@@ -231,7 +251,8 @@ def report(results):
     print("\nscaling (boundary method, default eps):")
     for r in s["rows"]:
         print(f"  level {r['level']}: {r['faces']:6d} faces, {r['segments']:5d} segments, {r['seconds']:.4f} s")
-    print(f"  log-log slope of time against segments: {s['loglog_slope']:.2f}")
+    print(f"  log-log slope of time against segments: {s['loglog_slope']:.2f} (fit), "
+          f"{s['loglog_slope_largest_two']:.2f} (largest two)")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from assembly.winding import patch_winding_numbers
 __all__ = ["face_flips", "outward_sign", "outward_spins", "MAX_SIGN_SAMPLES", "SIDE_OFFSET"]
 
 #: Faces sampled for the winding-number vote (evenly spread over the face list when there are more).
-MAX_SIGN_SAMPLES = 2048
+MAX_SIGN_SAMPLES = 1024
 
 #: Distance of the two sample points from a face's centroid, relative to the face's size
 #: (√area in 3D, length in 2D). The face's own contribution is exactly antisymmetric between the
