@@ -1,6 +1,5 @@
 """Real meshes shipped by optional packages (pyvista, pymeshlab, compas): skipped where absent."""
 
-import numpy as np
 import pytest
 
 from qubo_bench.errors import InputError
