@@ -136,6 +136,13 @@ def evaluate_orienters(families=None, seeds=(0, 1, 2), orienters=None, family_pa
     return score_instances(generated_instances(families, seeds, family_params), orienters, progress)
 
 
+def _share_true(flags) -> float:
+    """Share of True among ``flags``; NaN when empty or when any is unknown (None)."""
+    if not flags or any(flag is None for flag in flags):
+        return math.nan
+    return float(np.mean([bool(flag) for flag in flags]))
+
+
 def accuracy_table(rows) -> list:
     """Mean and worst-case accuracy per (family, orienter), in the order first met.
 
@@ -145,8 +152,8 @@ def accuracy_table(rows) -> list:
         ``family``, ``orienter``, ``runs``, ``errors``, ``mean``, ``worst`` (area-weighted
         accuracy after the global sign), ``mean_up_to_flip``, ``worst_up_to_flip``,
         ``mismatch`` (share of runs differing from the truth beyond a global flip; for the
-        Dirichlet energy with an exact solver, "energy-optimal but wrong", MATH.md §8) and
-        ``mean_time``.
+        Dirichlet energy with an exact solver, "energy-optimal but wrong", MATH.md §8; NaN when
+        the rows do not say) and ``mean_time``.
     """
     groups: dict[tuple, list] = {}
     for row in rows:
@@ -163,7 +170,7 @@ def accuracy_table(rows) -> list:
             "worst": float(acc.min()) if len(ok) else math.nan,
             "mean_up_to_flip": float(up.mean()) if len(ok) else math.nan,
             "worst_up_to_flip": float(up.min()) if len(ok) else math.nan,
-            "mismatch": float(np.mean([bool(r.get("truth_mismatch")) for r in ok])) if len(ok) else math.nan,
+            "mismatch": _share_true([r.get("truth_mismatch") for r in ok]),
             "mean_time": float(times.mean()) if len(ok) else math.nan,
         })
     return table
