@@ -68,7 +68,8 @@ def test_sign_aware_problem_breaks_the_global_symmetry():
 
 def test_accuracy_table_mean_and_worst():
     rows = [
-        {"family": "f", "orienter": "a", "status": "ok", "accuracy": 1.0, "accuracy_up_to_flip": 1.0, "wall_time": 1.0},
+        {"family": "f", "orienter": "a", "status": "ok", "accuracy": 1.0, "accuracy_up_to_flip": 1.0, "wall_time": 1.0,
+         "truth_mismatch": False},
         {"family": "f", "orienter": "a", "status": "ok", "accuracy": 0.25, "accuracy_up_to_flip": 0.75, "wall_time": 3.0,
          "truth_mismatch": True},
         {"family": "f", "orienter": "a", "status": "error", "accuracy": math.nan, "accuracy_up_to_flip": math.nan,
@@ -79,6 +80,8 @@ def test_accuracy_table_mean_and_worst():
     assert row["mean"] == pytest.approx(0.625) and row["worst"] == 0.25
     assert row["worst_up_to_flip"] == 0.75 and row["mean_time"] == 2.0
     assert row["mismatch"] == 0.5
+    del rows[0]["truth_mismatch"]  # rows that do not say (campaign rows): unknown, not 0
+    assert math.isnan(accuracy_table(rows)[0]["mismatch"])
 
 
 def test_evaluation_rows_cover_every_orienter():
