@@ -228,9 +228,9 @@ class CampaignOutcome:
         Wall time of the session, seconds.
     prepare_time : float
         Part of it spent building the instances.
-    run_keys : set
-        Keys of every run the campaign defines (its rows may have been stored by another
-        campaign with the same runs).
+    run_keys : dict
+        ``run_key -> solver label`` for every run the campaign defines (its rows may have been
+        stored by another campaign, or under an older label of the same configuration).
     """
 
     total: int = 0
@@ -240,7 +240,7 @@ class CampaignOutcome:
     statuses: dict = None
     elapsed: float = 0.0
     prepare_time: float = 0.0
-    run_keys: set = None
+    run_keys: dict = None
 
 
 def _orienter_dims(spec) -> tuple | None:
@@ -328,7 +328,7 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
     outcome = CampaignOutcome(total=len(plan), statuses={}, prepare_time=prepare_time,
-                              run_keys={task["run_key"] for task, _ in plan})
+                              run_keys={task["run_key"]: task["solver"] for task, _ in plan})
     tasks = []
     seen = set()
     for task, reason in plan:

@@ -56,7 +56,8 @@ def run(args) -> int:
         return 0
     with ResultStore(args.db) as store:
         outcome = run_campaign(campaign, store, executor, progress=not args.quiet)
-        runs = [r for r in store.runs() if r["run_key"] in outcome.run_keys]
+        # This campaign's runs, under this campaign's labels.
+        runs = [{**r, "solver": outcome.run_keys[r["run_key"]]} for r in store.runs() if r["run_key"] in outcome.run_keys]
         instances = store.instances()
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
     line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "
@@ -68,5 +69,10 @@ def run(args) -> int:
     instances = {k: v for k, v in instances.items() if k in campaign_instances}
     scored, optima = scoring.score_runs(runs, instances, campaign.references)
     print(scoring.format_table(scoring.summary_table(scored, instances, optima), scoring.SUMMARY_COLUMNS))
+    proven = sum(ref.proven for ref in optima.values())
+    verdicts = [r["argmin_differs_from_truth"] for r in scoring.instance_table(scored, instances, optima)
+                if r["argmin_differs_from_truth"] is not None]
+    print(f"reference optimum proven on {proven} of {len(optima)} instances; argmin E differs from the "
+          f"truth by more than a global flip on {sum(verdicts)} of {len(verdicts)} instances with ground truth")
     print(line)
     return 0
