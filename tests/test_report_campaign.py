@@ -69,13 +69,13 @@ def test_gallery_optimum_is_the_stored_reference(campaign_report):
     db, _, _ = campaign_report
     results = load_results(db)
     for dim in (2, 3):
-        for key, record in _candidates(results, dim):
-            _, instance, orientations = _row(results, key, record)
+        for key, record, prepared in _candidates(results, dim):
+            _, instance, orientations = _row(results, key, record, prepared)
             optimum = orientations[1]
             assert optimum.energy == pytest.approx(results.optima[key].energy, rel=1e-9, abs=1e-12)
             # The optimum is a minimizer: no orientation shown has a lower energy.
             assert all(o.energy is None or o.energy >= optimum.energy - 1e-9 for o in orientations)
-    families = [record["family"] for _, record in _candidates(results, 2)]
+    families = [record["family"] for _, record, _ in _candidates(results, 2)]
     assert families == ["gaps2d", "torso2d"]
 
 
@@ -98,6 +98,17 @@ def test_summary_has_the_campaign_families(campaign_report):
     assert float(by["gaps2d", "exhaustive"]["argmin_wrong"]) == 0.0
     assert float(by["torso2d", "exhaustive"]["argmin_wrong"]) == 1.0  # the paper's failure case
     assert float(by["gaps3d", "exhaustive"]["proof_rate"]) == 1.0
+
+
+def test_rebuild_refuses_a_changed_instance(campaign_report):
+    from qubo_bench.report.rebuild import rebuild_instance
+
+    db, _, _ = campaign_report
+    record = next(r for r in load_results(db).instances.values() if r["family"] == "gaps2d")
+    assert rebuild_instance(record).key == record["instance_key"]
+    changed = {**record, "source": {**record["source"], "seed": record["source"]["seed"] + 7}}
+    assert rebuild_instance(changed) is None  # other geometry: its spins would not fit
+    assert rebuild_instance({**record, "source": {"source": "problem", "path": "x.bqp"}}) is None
 
 
 def test_orienter_acceptance_table():

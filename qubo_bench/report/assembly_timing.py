@@ -1,8 +1,8 @@
 """Assembly time against n for every assembly method, measured on a campaign's own instances.
 
 A campaign assembles each instance once, with one method; comparing methods needs the other
-method's time on the same instances. :func:`measure_assembly_times` regenerates the stored
-generator instances (from their ``meta``: family, seed, parameters) and times
+method's time on the same instances. :func:`measure_assembly_times` rebuilds the stored instances
+(:func:`~qubo_bench.report.rebuild.rebuild_instance`) and times
 :func:`qubo_bench.energy.assemble_instance` with each method, after a warm-up so that numba's
 compilation is never timed.
 """
@@ -10,8 +10,8 @@ compilation is never timed.
 from __future__ import annotations
 
 from qubo_bench.energy import METHODS, assemble_instance
-from qubo_bench.errors import InputError
-from qubo_bench.generators import FAMILIES, generate
+from qubo_bench.generators import generate
+from qubo_bench.report.rebuild import rebuild_instance
 
 __all__ = ["measure_assembly_times", "MAX_QUADRATURE_FACES"]
 
@@ -36,8 +36,8 @@ def measure_assembly_times(instances, *, methods=METHODS, max_quadrature_faces=M
     Parameters
     ----------
     instances : dict
-        ``instance_key -> record`` from the store; records whose ``meta`` names no generator
-        family (files, imported QUBOs) or does not regenerate are left out.
+        ``instance_key -> record`` from the store; instances that do not rebuild identically
+        (QUBO files, changed generators, moved files) are left out.
     methods : sequence of str
         Assembly methods (:data:`qubo_bench.energy.METHODS`).
     max_quadrature_faces : int
@@ -57,15 +57,11 @@ def measure_assembly_times(instances, *, methods=METHODS, max_quadrature_faces=M
     rows = []
     warmed = False
     for key, record in sorted(instances.items(), key=lambda kv: (kv[1].get("n") or 0, kv[0])):
-        meta = record.get("meta") or {}
-        if meta.get("family") not in FAMILIES or "seed" not in meta:
+        prepared = rebuild_instance(record)
+        if prepared is None:
             continue
-        params = {k: v for k, v in (meta.get("params") or {}).items() if v is not None}
-        try:
-            instance = generate(meta["family"], seed=meta["seed"], **params)
-        except InputError:
-            continue
-        eps = (meta.get("assembly") or {}).get("eps_rel")
+        instance = prepared.instance
+        eps = ((record.get("meta") or {}).get("assembly") or {}).get("eps_rel")
         if not warmed:
             _warm_up(methods)
             warmed = True
@@ -77,7 +73,7 @@ def measure_assembly_times(instances, *, methods=METHODS, max_quadrature_faces=M
                 model = assemble_instance(instance, method=method, **({"eps": eps} if eps else {}))
                 seconds.append(float(model.timings["assembly"]))
             rows.append({
-                "instance": record.get("label", key), "family": meta["family"], "method": method,
+                "instance": record.get("label", key), "family": record.get("family"), "method": method,
                 "dim": instance.dim, "n": model.problem.n, "n_faces": instance.n_faces,
                 "assembly_time": min(seconds), "eps_rel": model.eps_rel,
             })

@@ -247,6 +247,12 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
              f"`qubo-bench report --db {db} -o {out_dir}`.",
              "", "## Summary", ""]
     lines += _summary_lines(results, summary.rows)
+    if results.assembly is not None and timing:
+        timed = len({row["instance"] for row in results.assembly})
+        if timed < len(results.instances):
+            lines.append(f"- Assembly timing and galleries use the {timed} of {len(results.instances)} instances "
+                         "that rebuild identically from their stored recipe (the rest: no geometry, or a "
+                         "generator or file that changed since the campaign).")
     lines += ["", "### Per family and solver", "", to_markdown(summary),
               "Also as [CSV](tables/summary.csv) and [LaTeX](tables/summary.tex) (booktabs); per instance "
               "in [instances.csv](tables/instances.csv), per instance and solver in "
