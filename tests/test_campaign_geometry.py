@@ -70,7 +70,7 @@ def test_exhaustive_proves_the_truth_on_gaps(scored):
 
 def test_orienters_are_scored_on_truth_and_energy(scored):
     scored_runs, _, _ = scored
-    for run in _runs(scored_runs, "truth[inverted=False]"):
+    for run in _runs(scored_runs, "truth"):
         assert run["kind"] == "orienter" and run["accuracy"] == 1.0 and run["truth_mismatch"] is False
         assert run["reached"]  # the truth is the optimum here, so its energy is E*
         assert len(decode_spins(run["spins"])) == run["n"]
@@ -82,7 +82,7 @@ def test_orienters_are_scored_on_truth_and_energy(scored):
 def test_summary_rows(scored):
     scored_runs, instances, optima = scored
     summary = {r["solver"]: r for r in scoring.summary_table(scored_runs, instances, optima)}
-    assert set(summary) == {"exhaustive[num_threads=1]", "spectral", "truth[inverted=False]", "truth[inverted=True]"}
+    assert set(summary) == {"exhaustive[num_threads=1]", "spectral", "truth", "truth[inverted=True]"}
     exhaustive = summary["exhaustive[num_threads=1]"]
     assert exhaustive["proof_rate"] == 1.0 and exhaustive["success_rate"] == 1.0
     assert exhaustive["argmin_wrong"] == 0.0 and exhaustive["instances"] == 2
