@@ -123,18 +123,20 @@ def bench_cpsat(args) -> None:
         solver = CPSATSolver(num_workers=workers)
         solver.warm_up()
         rows = []
-        for index in range(1, 11):
-            problem = read_orlib(args.orlib / "bqp50.txt", index=index)
-            result = run(solver, problem, time_limit=args.cpsat_limit, seed=0)
-            target = -known[problem.name]
-            ok = result.proven_optimal and result.energy == target
-            rows.append({"instance": problem.name, "wall_time": result.wall_time, "proven": result.proven_optimal,
-                         "energy": result.energy, "best_known_min": target, "valid": ok})
-            print(f"{problem.name:10s} {result.wall_time:8.2f} s  proven {result.proven_optimal!s:5s}  "
-                  f"energy {result.energy:9.1f}  best known {target:9.1f}  {'PASS' if ok else 'FAIL'}", flush=True)
-        times = [r["wall_time"] for r in rows]
-        print(f"bqp50: {sum(r['valid'] for r in rows)}/10 proven at the best-known optimum; "
-              f"median {statistics.median(times):.2f} s, max {max(times):.2f} s")
+        for family in args.cpsat_families:
+            for index in range(1, 11):
+                problem = read_orlib(args.orlib / f"{family}.txt", index=index)
+                result = run(solver, problem, time_limit=args.cpsat_limit, seed=0)
+                target = -known[problem.name]
+                ok = result.proven_optimal and result.energy == target
+                rows.append({"instance": problem.name, "wall_time": result.wall_time, "proven": result.proven_optimal,
+                             "energy": result.energy, "best_known_min": target, "valid": ok})
+                print(f"{problem.name:10s} {result.wall_time:8.2f} s  proven {result.proven_optimal!s:5s}  "
+                      f"energy {result.energy:9.1f}  best known {target:9.1f}  {'PASS' if ok else 'FAIL'}", flush=True)
+            times = [r["wall_time"] for r in rows if r["instance"].startswith(family + ".")]
+            valid = sum(r["valid"] for r in rows if r["instance"].startswith(family + "."))
+            print(f"{family}: {valid}/10 proven at the best-known optimum; "
+                  f"median {statistics.median(times):.2f} s, max {max(times):.2f} s")
         dense = []
         for n in (30, 40, 50):
             problem = random_problem(n, seed=2000 + n, linear=False)
@@ -229,7 +231,8 @@ def main(argv=None) -> int:
     parser.add_argument("--exhaustive-budget", type=float, default=60.0)
     parser.add_argument("--exhaustive-start", type=int, default=30)
     parser.add_argument("--cpsat-limit", type=float, default=120.0)
-    parser.add_argument("--cpsat-workers", type=int, nargs="+", default=[2])
+    parser.add_argument("--cpsat-workers", type=int, nargs="+", default=[1])
+    parser.add_argument("--cpsat-families", nargs="+", default=["bqp50", "bqp100"])
     parser.add_argument("--neal-reads", type=int, default=1000)
     parser.add_argument("--neal-sweeps", type=int, default=1000)
     parser.add_argument("--overhead-repeats", type=int, default=7)

@@ -6,7 +6,8 @@ a_ij = 4 J_ij, b_i = 2 h_i − 2 Σ_{j≠i} J_ij and c₀ = trace(Q) + offset + 
 Each product x_i x_j becomes a Boolean y_ij constrained on one side only, chosen by the sign of
 its coefficient: a > 0 needs y ≥ x_i ∧ x_j (clause ¬x_i ∨ ¬x_j ∨ y), a < 0 needs y ≤ x_i and
 y ≤ x_j (two implications). Either way the model objective is ≥ the true one at every feasible
-point and equal at the best y, so the two minima coincide.
+point and equal at the best y, so the two minima coincide. When h = 0, E(s) = E(−s) and the last
+spin is fixed to +1, halving the search.
 
 **Scaling and the rounding bound.** CP-SAT needs integer coefficients. They are multiplied by a
 power of two S and rounded. When every scaled coefficient is an integer (for example OR-Library
@@ -128,6 +129,9 @@ class CPSATSolver(Solver):
         A known good solution, given to CP-SAT as a hint.
     max_coefficient : int
         Largest scaled integer coefficient when coefficients must be rounded (module doc).
+    linearization_level : {0, 1, 2}
+        CP-SAT's LP relaxation; 2 (the default here, CP-SAT's own is 1) adds the product
+        linearizations to the LP and proves bqp50/bqp100 instances orders of magnitude faster.
     log_search : bool
         Print CP-SAT's search log.
     """
@@ -136,7 +140,8 @@ class CPSATSolver(Solver):
     requires = ("ortools",)
     exact = True
 
-    def __init__(self, *, num_workers: int = 1, hint=None, max_coefficient: int = 2**30, log_search: bool = False):
+    def __init__(self, *, num_workers: int = 1, hint=None, max_coefficient: int = 2**30, linearization_level: int = 2,
+                 log_search: bool = False):
         self.num_workers = check_int(self.name, "num_workers", num_workers, minimum=1)
         if hint is not None:
             hint = np.asarray(hint)
@@ -147,6 +152,9 @@ class CPSATSolver(Solver):
         self.max_coefficient = check_int(self.name, "max_coefficient", max_coefficient, minimum=1)
         if self.max_coefficient > 2**40:
             raise ParameterError("cpsat: parameter max_coefficient must be ≤ 2**40 (int64 objective sums)")
+        self.linearization_level = check_int(self.name, "linearization_level", linearization_level, minimum=0)
+        if self.linearization_level > 2:
+            raise ParameterError(f"cpsat: parameter linearization_level must be 0, 1 or 2, got {linearization_level}")
         self.log_search = check_bool(self.name, "log_search", log_search)
 
     def warm_up(self) -> None:
@@ -172,6 +180,12 @@ class CPSATSolver(Solver):
             variables.append(x[i])
             weights.append(int(B[i]))
         fallback = self.hint if self.hint is not None else -np.ones(n, np.int8)
+        symmetric = not problem.has_linear
+        if symmetric:
+            # E(s) = E(−s): fixing the last spin to +1 halves the search and loses no optimum.
+            model.add(x[n - 1] == 1)
+            if fallback[n - 1] < 0:
+                fallback = -fallback
         hint_x = (fallback + 1) // 2
         build_start = deadline.elapsed()
         for t, (i, j, coef) in enumerate(zip(rows.tolist(), cols.tolist(), A.tolist())):
@@ -201,6 +215,7 @@ class CPSATSolver(Solver):
         solver = cp_model.CpSolver()
         solver.parameters.num_workers = self.num_workers
         solver.parameters.random_seed = seed % 2**31
+        solver.parameters.linearization_level = self.linearization_level
         solver.parameters.log_search_progress = self.log_search
         if deadline.time_limit is not None:
             solver.parameters.max_time_in_seconds = max(deadline.remaining(), 1e-3)
@@ -210,7 +225,7 @@ class CPSATSolver(Solver):
         if status in (cp_model.MODEL_INVALID, cp_model.INFEASIBLE):
             raise RuntimeError(f"cpsat: CP-SAT returned {status_name} on an unconstrained model")
 
-        info = {"cp_sat_status": status_name, "scale": S, "rounding_error_bound": delta,
+        info = {"cp_sat_status": status_name, "scale": S, "rounding_error_bound": delta, "fixed_spin": symmetric,
                 "exact_coefficients": delta == 0.0, "num_products": len(A)}
         if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             spins = np.array([2 * int(solver.boolean_value(v)) - 1 for v in x], dtype=np.int8)
