@@ -9,7 +9,7 @@ Definitions (see MATH.md §8 and docs/campaigns.md):
 - **Reference optimum** E* of an instance: the proven optimum if some run proved one, else the
   best energy any counted run found. ``proven`` records which.
 - **Energy tolerance** ``tol = max(ENERGY_RTOL·|E*|, ENERGY_ATOL·scale)``, where ``scale`` is the
-  instance's energy scale Σ|Q_ij| + Σ|h_i| (it bounds |E(s) − offset| for every s).
+  instance's energy scale Σ|Q_ij| + Σ|h_i| + |offset| (it bounds |E(s)| for every s).
 - **Relative gap** ``(E − E*)/|E*|``; when |E*| ≤ tol (E* = 0 up to round-off, common for
   Dirichlet energies of well-closed shapes) the gap is ``(E − E*)/scale`` instead, so it stays
   finite and comparable. Gaps within the tolerance are reported as 0.
@@ -68,12 +68,13 @@ SOLUTION_STATUSES = ("ok", "timeout")
 # --------------------------------------------------------------------------- per-run quantities
 
 
-def energy_scale(Q, h=None) -> float:
-    """Σ|Q_ij| + Σ|h_i|: an upper bound on |E(s) − offset|, the scale of absolute energy errors.
+def energy_scale(problem, h=None) -> float:
+    """The instance's energy scale: :attr:`IsingProblem.energy_scale` (Σ|Q_ij| + Σ|h_i| + |offset|).
 
     Parameters
     ----------
-    Q : (n, n) float
+    problem : IsingProblem or (n, n) float
+        The problem, or its coupling matrix Q (then ``h`` may give the fields).
     h : (n,) float, optional
 
     Returns
@@ -81,9 +82,11 @@ def energy_scale(Q, h=None) -> float:
     scale : float
         1.0 for an all-zero problem, so that it can always divide.
     """
-    scale = float(np.abs(np.asarray(Q, dtype=np.float64)).sum())
-    if h is not None:
-        scale += float(np.abs(np.asarray(h, dtype=np.float64)).sum())
+    if not hasattr(problem, "energy_scale"):
+        from solvers.problem import IsingProblem
+
+        problem = IsingProblem(problem, h)
+    scale = float(problem.energy_scale)
     return scale if scale > 0.0 else 1.0
 
 

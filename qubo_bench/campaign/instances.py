@@ -39,7 +39,7 @@ class PreparedInstance:
     patches : qubo_bench.patches.Patches or None
         The patches the spins refer to (spins -> face flips, MATH.md §1).
     energy_scale : float
-        Σ|Q| + Σ|h|, for gaps at E* = 0.
+        Σ|Q| + Σ|h| + |offset| (:func:`qubo_bench.scoring.energy_scale`), for gaps at E* = 0.
     meta : dict
         Provenance stored with the instance: the generator's meta (family, seed, params) and
         ``assembly`` (method, eps_rel, order, time in seconds).
@@ -200,6 +200,6 @@ def _prepare(spec: InstanceSpec, assembly: dict) -> PreparedInstance:
         problem=problem,
         instance=instance,
         patches=patches,
-        energy_scale=energy_scale(problem.Q, problem.h),
+        energy_scale=energy_scale(problem),
         meta=meta,
     )
