@@ -9,8 +9,8 @@ rounding: sign(V r) for Gaussian r in the span of the k lowest eigenvectors V, b
 ``num_samples``. The optional greedy one-flip polish is reported separately in ``info``
 (``energy_before_polish``, ``energy_after_polish``, ``polish_flips``).
 
-The lowest eigenvalue also gives a (weak) lower bound: sᵀCs ≥ λ_min·n, reported as
-``lower_bound`` when h = 0.
+The lowest eigenvalue also gives a (weak) lower bound, reported as ``lower_bound``:
+sᵀCs ≥ n·λ_min, or (n + 1)·λ_min of the homogenised matrix with fields.
 """
 
 from __future__ import annotations
@@ -109,10 +109,9 @@ class SpectralSolver(Solver):
         spins = S[best]
         trace = [(deadline.elapsed(), float(energies[best]))]
         info = {"eigenvalues": values.tolist(), "roundings": len(S), "energy_before_polish": float(energies[best])}
-        lower_bound = None
-        if not linear:
-            lower_bound = float(np.trace(problem.Q)) + problem.offset + n * float(values[0])
-            lower_bound -= 1e-9 * max(1.0, abs(lower_bound))  # eigh's rounding
+        # [1, s] (or s) has squared norm m = n + 1 (or n), so the quadratic form is ≥ m·λ_min.
+        lower_bound = float(np.trace(problem.Q)) + problem.offset + M.shape[0] * float(values[0])
+        lower_bound -= 1e-9 * max(1.0, problem.energy_scale)  # eigh's rounding
         if self.polish:
             spins, flips = greedy_descent(problem, spins, deadline)
             after = problem.energy(spins)

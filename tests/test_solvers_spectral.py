@@ -59,3 +59,11 @@ def test_flip_energy_changes_match_energies():
         flipped = s.copy()
         flipped[k] *= -1
         assert delta == pytest.approx(problem.energy(flipped) - problem.energy(s))
+
+
+@pytest.mark.parametrize("linear", [True, False])
+def test_eigenvalue_lower_bound_is_valid(linear):
+    for seed in range(5):
+        problem = random_problem(10, seed=20 + seed, linear=linear, offset=1.0)
+        result = SpectralSolver().solve(problem, seed=0)
+        assert result.lower_bound <= brute_force(problem)[0] <= result.energy + 1e-9

@@ -92,8 +92,6 @@ def run(args) -> int:
     result = run_solver(solver, problem, time_limit=args.time_limit, seed=args.seed, catch_errors=False)
     if args.json:
         payload = {"problem": problem.name, "problem_hash": problem.content_hash(), **result.to_dict()}
-        if "read_energies" in payload["info"] and len(payload["info"]["read_energies"]) > 1000:
-            payload["info"]["read_energies"] = payload["info"]["read_energies"][:1000]
         print(json.dumps(payload))
     else:
         print(_text(problem, result))
