@@ -1,7 +1,6 @@
 """The runner: hard time limits, errors, skip rules, resume, the store and the export."""
 
 import csv
-import io
 import json
 import math
 import sqlite3

@@ -12,15 +12,24 @@ order; the caller stores them. Each run happens inside a :class:`~qubo_bench.cam
 
 from __future__ import annotations
 
+import os
 import queue
 import threading
 
 from qubo_bench.campaign.runner import DEFAULT_SETUP_LIMIT, Sandbox
 from qubo_bench.errors import InputError
 
-__all__ = ["LocalExecutor", "DaskExecutor", "run_in_thread_sandbox", "make_executor"]
+__all__ = ["LocalExecutor", "DaskExecutor", "run_in_thread_sandbox", "available_cpus"]
 
 _FINISHED = object()
+
+
+def available_cpus() -> int:
+    """CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
 
 
 class LocalExecutor:
@@ -32,6 +41,12 @@ class LocalExecutor:
         Runs at a time.
     setup_limit : float
         Seconds a worker may take to start and warm a solver up.
+
+    Notes
+    -----
+    Each worker gets an equal share of the CPUs for the threads of numerical libraries (BLAS,
+    OpenMP, numba): ``max(1, cpus // workers)``, unless the environment sets them already. Runs
+    on different workers then do not slow each other down through oversubscription.
     """
 
     def __init__(self, workers: int = 1, *, setup_limit: float = DEFAULT_SETUP_LIMIT):
@@ -39,6 +54,7 @@ class LocalExecutor:
             raise InputError(f"--workers must be a positive integer, got {workers!r}")
         self.workers = workers
         self.setup_limit = setup_limit
+        self.threads_per_worker = max(1, available_cpus() // workers)
 
     def run(self, tasks, payloads):
         """Run ``tasks`` (payloads by instance key); yield ``(task, result)`` as they finish."""
@@ -50,7 +66,8 @@ class LocalExecutor:
             todo.put(task)
         finished = queue.SimpleQueue()
         stop = threading.Event()
-        sandboxes = [Sandbox(setup_limit=self.setup_limit) for _ in range(min(self.workers, len(tasks)))]
+        sandboxes = [Sandbox(setup_limit=self.setup_limit, threads=self.threads_per_worker)
+                     for _ in range(min(self.workers, len(tasks)))]
 
         def serve(sandbox):
             try:
@@ -162,12 +179,3 @@ class DaskExecutor:
                 future.cancel()
             if self.client is None:
                 client.close()
-
-
-def make_executor(name: str, *, workers: int = 1, scheduler: str | None = None):
-    """The executor ``name`` (``local`` or ``dask``) built from command-line options."""
-    if name == "local":
-        return LocalExecutor(workers)
-    if name == "dask":
-        return DaskExecutor(scheduler)
-    raise InputError(f"unknown executor {name!r}; choose local or dask")

@@ -32,6 +32,8 @@ __all__ = ["Sandbox", "check_solver", "run_campaign", "CampaignOutcome", "DEFAUL
 _HEADER = struct.Struct(">Q")
 #: Seconds a worker may take to start, build the solver and warm it up (JIT compilation).
 DEFAULT_SETUP_LIMIT = 300.0
+#: Environment variables that bound the threads of numerical libraries in a worker.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 
 def check_solver(kind: str, name: str, params: dict):
@@ -50,6 +52,9 @@ class Sandbox:
     ----------
     setup_limit : float
         Seconds allowed for start-up, solver construction and warm-up before a run starts.
+    threads : int, optional
+        Thread budget of the worker: sets ``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``,
+        ``MKL_NUM_THREADS`` and ``NUMBA_NUM_THREADS`` for it, except those the user has set.
 
     Notes
     -----
@@ -57,8 +62,9 @@ class Sandbox:
     consecutive tasks on the same instance do not resend it.
     """
 
-    def __init__(self, *, setup_limit: float = DEFAULT_SETUP_LIMIT):
+    def __init__(self, *, setup_limit: float = DEFAULT_SETUP_LIMIT, threads: int | None = None):
         self.setup_limit = setup_limit
+        self.threads = threads
         self._process = None
         self._buffer = b""
         self._stderr = None
@@ -71,7 +77,7 @@ class Sandbox:
         self._process = subprocess.Popen(
             [sys.executable, "-m", "qubo_bench.campaign.worker"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr,
-            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+            env=self._environment(),
         )
         self._buffer = b""
         self._send({"sys_path": list(sys.path)})
@@ -79,6 +85,13 @@ class Sandbox:
         if kind != "ready":
             raise RuntimeError(f"worker protocol error: expected ready, got {kind}")
         self.environment = environment
+
+    def _environment(self) -> dict:
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        if self.threads is not None:
+            for name in THREAD_VARIABLES:
+                env.setdefault(name, str(self.threads))
+        return env
 
     def kill(self) -> None:
         """Kill the worker process now (the next task starts a new one)."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 
 NAME = "run"
@@ -24,18 +23,10 @@ def add_arguments(parser) -> None:
                         help="validate the campaign and count its runs without running anything")
 
 
-def _default_workers() -> int:
-    try:
-        available = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        available = os.cpu_count() or 1
-    return max(1, available)
-
-
 def run(args) -> int:
     from qubo_bench import scoring
     from qubo_bench.campaign.definition import load_campaign
-    from qubo_bench.campaign.executors import DaskExecutor, LocalExecutor
+    from qubo_bench.campaign.executors import DaskExecutor, LocalExecutor, available_cpus
     from qubo_bench.campaign.runner import run_campaign
     from qubo_bench.campaign.store import ResultStore
     from qubo_bench.errors import InputError
@@ -48,7 +39,7 @@ def run(args) -> int:
     else:
         if args.scheduler is not None:
             raise InputError("--scheduler needs --executor dask")
-        executor = LocalExecutor(args.workers if args.workers is not None else _default_workers())
+        executor = LocalExecutor(args.workers if args.workers is not None else available_cpus())
     if args.dry_run:
         runs = sum(len(s.seeds) for s in campaign.solvers) * len(campaign.instances)
         print(f"{campaign.path}: campaign {campaign.name!r} is valid: {len(campaign.instances)} instances, "
