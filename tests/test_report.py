@@ -206,3 +206,14 @@ def test_cli_report_and_bad_database(report, tmp_path, capsys):
     bad = tmp_path / "bad.sqlite"
     bad.write_text("not a database")
     assert main(["report", "--db", str(bad), "-o", str(tmp_path / "y")]) == 2
+
+
+def test_accuracy_by_method_matches_the_runs(report):
+    db, out, _ = report
+    rows = {(r["family"], r["orienter"]): r for r in _read_csv(os.path.join(out, "tables", "accuracy_by_method.csv"))}
+    with ResultStore(db) as store:
+        runs = store.runs()
+    neal = [r["accuracy"] for r in runs if r["family"] == "gaps2d" and r["solver"] == "neal" and r["status"] == "ok"]
+    row = rows["gaps2d", "neal"]
+    assert float(row["mean"]) == pytest.approx(np.mean(neal)) and float(row["worst"]) == pytest.approx(min(neal))
+    assert row["runs"] == str(len(neal) + 1) and row["errors"] == "1"  # the crashed run

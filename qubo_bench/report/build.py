@@ -119,8 +119,8 @@ def _summary_lines(results: Results, summary_rows) -> list:
     solvers = sorted({r["solver"] for r in summary_rows})
     proven = sum(ref.proven for ref in results.optima.values())
     lines = [
-        f"- {len(results.instances)} instances in {len(families)} families, {len(solvers)} solvers or "
-        f"orienters, {len(results.runs)} runs ({', '.join(f'{k}: {v}' for k, v in sorted(statuses.items()))}).",
+        f"- {len(results.instances)} instances in {len(families)} {'family' if len(families) == 1 else 'families'}, "
+        f"{len(solvers)} solvers or orienters, {len(results.runs)} runs ({', '.join(f'{k}: {v}' for k, v in sorted(statuses.items()))}).",
         f"- Reference optimum proven on {proven} of {len(results.optima)} instances (the rest: best "
         "energy found by any run).",
     ]
@@ -275,7 +275,8 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
 
 def _accuracy_tables(results: Results, orienter_seeds: int, say) -> list:
     """Accuracy per family and method from the store; issue 7's orienter table when asked for."""
-    out = [tables.accuracy_by_method(results.runs)]
+    by_method = tables.accuracy_by_method(results.runs, results.instances)
+    out = [by_method] if by_method.rows else []
     if orienter_seeds > 0:
         from qubo_bench.orienters.evaluate import evaluate_orienters
 

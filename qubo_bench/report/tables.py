@@ -248,19 +248,23 @@ ACCURACY_COLUMNS = [
 ]
 
 
-def accuracy_by_method(runs) -> Table:
+def accuracy_by_method(runs, instances) -> Table:
     """Ground-truth accuracy (mean and worst case) per family and method, from the campaign's runs.
 
-    Every solver and orienter run with a ground-truth score counts; the aggregation is
+    Every solver and orienter run on an instance with ground truth counts; a run without a scored
+    solution (error, hard timeout) is an error. The aggregation is
     :func:`qubo_bench.orienters.evaluate.accuracy_table`.
     """
     from qubo_bench.orienters.evaluate import accuracy_table
 
-    rows = [{"family": r.get("family"), "orienter": r["solver"], "wall_time": r.get("wall_time"),
-             "status": "ok" if r.get("status") in scoring.SOLUTION_STATUSES and r.get("accuracy") is not None
-             else "error", "accuracy": r.get("accuracy"), "accuracy_up_to_flip": r.get("accuracy_up_to_flip")}
-            for r in runs if r.get("status") != "skipped"]
-    rows = [r for r in rows if r["status"] == "ok" or r["accuracy"] is None]
+    rows = []
+    for r in runs:
+        if r.get("status") == "skipped" or not instances.get(r["instance_key"], {}).get("has_truth"):
+            continue
+        scored = r.get("status") in scoring.SOLUTION_STATUSES and r.get("accuracy") is not None
+        rows.append({"family": r.get("family"), "orienter": r["solver"], "wall_time": r.get("wall_time"),
+                     "status": "ok" if scored else "error", "accuracy": r.get("accuracy"),
+                     "accuracy_up_to_flip": r.get("accuracy_up_to_flip")})
     return Table(
         name="accuracy_by_method",
         title="Ground-truth accuracy per family and method in the campaign (area-weighted; mean and worst "
