@@ -18,7 +18,7 @@ from qubo_bench.report.figures import write_curve
 from qubo_bench.report.gallery import Orientation, write_gallery
 from qubo_bench.report.writers import Column, Table, to_markdown, write_table
 
-__all__ = ["reproduce_table", "explain", "case_orientations", "run_reproduce"]
+__all__ = ["reproduce_table", "explain", "findings", "case_orientations", "run_reproduce"]
 
 PAPER_SHORT = {
     paper_cases.CLAIM_GOOD: "correct",
@@ -162,6 +162,38 @@ def explain(r) -> str:
     return " ".join(parts)
 
 
+def findings(results, sweep_rows) -> list:
+    """The main findings as Markdown bullets, computed from the case results and the sweep rows."""
+    lines = []
+    good = [r for r in results if r.case.expects_truth and not r.n_coincident_pairs]
+    if good:
+        unique = sum(r.unique_truth for r in good)
+        lines.append(f"- Solids with missing pieces (boundaries apart): the truth is the unique minimizer "
+                     f"(up to the global flip) in {unique} of {len(good)} cases, 2D and 3D.")
+    bad = [r for r in results if not r.case.expects_truth]
+    for r in bad:
+        excess = r.energy_truth - r.energy_optimum
+        relative = excess / abs(r.energy_optimum) if r.energy_optimum else float("nan")
+        lines.append(f"- {r.case.title}: " + (
+            f"the optimum reverses {', '.join(r.wrong_parts) or 'nothing'}; E(truth) exceeds E* by {excess:.3g} "
+            f"({relative:.1%} of E*, whose constant diagonal part dominates)."
+            if not r.truth_is_minimizer else f"the truth is a minimizer ({r.standing})."))
+    coincident = [r for r in results if r.n_coincident_pairs]
+    for r in coincident:
+        lines.append(f"- {r.case.title}: with ε the truth is a minimizer ({r.standing}); the ε-free finite part "
+                     f"Q_fin alone gives '{r.finite_part_standing}'. Coincident boundaries are decided by the "
+                     "divergent ln(1/ε)·Λ term, which 'keeping the finite entries' would drop.")
+    by_point = {}
+    for row in sweep_rows:
+        by_point.setdefault((row["family"], row["knob"]), {}).setdefault(row["value"], []).append(row["truth_is_minimizer"])
+    for (family, knob), points in by_point.items():
+        shares = {v: sum(x) / len(x) for v, x in sorted(points.items())}
+        lo, hi = min(shares), max(shares)
+        lines.append(f"- Sweep {family}.{knob}: the truth minimizes E in {shares[lo]:.0%} of instances at "
+                     f"{knob} = {lo:g} and {shares[hi]:.0%} at {hi:g}.")
+    return lines
+
+
 def case_orientations(r) -> list:
     """Input | energy optimum | truth for the galleries, each with its energy."""
     patches = r.model.patches
@@ -249,6 +281,8 @@ def run_reproduce(out_dir, *, quick=False, seeds=None, progress=None) -> dict:
         f"The paper's claim holds on {holds} of {len(results)} cases"
         + ("." if holds == len(results) else
            f"; {', '.join(r.case.title for r in results if r.verdict != 'holds')}: see below."),
+        "",
+        *findings(results, sweep_rows),
         "",
         to_markdown(table),
         "Also as [CSV](reproduce.csv) (every column, including E(input) and the ε verdicts) and "
