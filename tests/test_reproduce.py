@@ -41,6 +41,8 @@ def test_every_file_exists(quick):
     for case in paper_cases.QUICK_CASES:
         assert case.title in readme
     assert "figures/gallery_2d.png" in readme and "## Beyond the paper" in readme
+    assert "the truth is the unique minimizer (up to the global flip) in 2 of 2 cases" in readme
+    assert "2D torso with attachments: the optimum reverses shoulder, side" in readme
 
 
 def test_table_energies_match_independent_brute_force(quick):
