@@ -16,7 +16,6 @@ from __future__ import annotations
 import os
 import pickle
 import select
-import struct
 import subprocess
 import sys
 import tempfile
@@ -25,11 +24,10 @@ from dataclasses import dataclass
 
 from qubo_bench.campaign.definition import Campaign, canonical_json
 from qubo_bench.campaign.instances import prepare_instance, run_key
-from qubo_bench.campaign.worker import build_solver
+from qubo_bench.campaign.worker import FRAME_HEADER, build_solver, encode_frame
 
 __all__ = ["Sandbox", "check_solver", "run_campaign", "CampaignOutcome", "DEFAULT_SETUP_LIMIT"]
 
-_HEADER = struct.Struct(">Q")
 #: Seconds a worker may take to start, build the solver and warm it up (JIT compilation).
 DEFAULT_SETUP_LIMIT = 300.0
 #: Environment variables that bound the threads of numerical libraries in a worker.
@@ -134,8 +132,7 @@ class Sandbox:
     # ---------------------------------------------------------------------------- protocol
 
     def _send(self, message) -> None:
-        data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-        self._process.stdin.write(_HEADER.pack(len(data)) + data)
+        self._process.stdin.write(encode_frame(message))
         self._process.stdin.flush()
 
     def _read_exactly(self, size: int, deadline: float) -> bytes:
@@ -155,7 +152,7 @@ class Sandbox:
         return data
 
     def _receive(self, deadline: float):
-        (length,) = _HEADER.unpack(self._read_exactly(_HEADER.size, deadline))
+        (length,) = FRAME_HEADER.unpack(self._read_exactly(FRAME_HEADER.size, deadline))
         return pickle.loads(self._read_exactly(length, deadline))
 
     def _died(self, when: str) -> dict:

@@ -21,23 +21,29 @@ import numpy as np
 
 __all__ = ["execute_task", "build_solver", "warm_up", "main"]
 
-_HEADER = struct.Struct(">Q")
+#: Every message is this header (the pickle's length) followed by the pickle.
+FRAME_HEADER = struct.Struct(">Q")
 #: Instance payloads a worker keeps, most recent first (tasks arrive grouped by instance).
 PAYLOAD_CACHE_SIZE = 4
 
 
-def write_frame(stream, message) -> None:
+def encode_frame(message) -> bytes:
+    """``message`` as one frame of the worker protocol."""
     data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-    stream.write(_HEADER.pack(len(data)) + data)
+    return FRAME_HEADER.pack(len(data)) + data
+
+
+def write_frame(stream, message) -> None:
+    stream.write(encode_frame(message))
     stream.flush()
 
 
 def read_frame(stream):
     """One message from a blocking binary stream; None at end of file."""
-    header = stream.read(_HEADER.size)
-    if len(header) < _HEADER.size:
+    header = stream.read(FRAME_HEADER.size)
+    if len(header) < FRAME_HEADER.size:
         return None
-    (length,) = _HEADER.unpack(header)
+    (length,) = FRAME_HEADER.unpack(header)
     data = stream.read(length)
     if len(data) < length:
         return None
