@@ -203,6 +203,8 @@ def test_cli_report_and_bad_database(report, tmp_path, capsys):
     assert os.path.isfile(tmp_path / "cli" / "README.md")
     assert main(["report", "--db", str(tmp_path / "missing.sqlite"), "-o", str(tmp_path / "x")]) == 2
     assert "no such results database" in capsys.readouterr().err
+    assert main(["report", "--db", db, "-o", str(tmp_path / "z"), "--bootstrap", "0"]) == 2
+    assert "--bootstrap must be at least 1" in capsys.readouterr().err
     bad = tmp_path / "bad.sqlite"
     bad.write_text("not a database")
     assert main(["report", "--db", str(bad), "-o", str(tmp_path / "y")]) == 2

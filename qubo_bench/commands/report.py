@@ -27,7 +27,13 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    from qubo_bench.errors import InputError
     from qubo_bench.report.build import build_report
+
+    for flag, value, least in (("--bootstrap", args.bootstrap, 1), ("--gallery-size", args.gallery_size, 1),
+                               ("--orienter-seeds", args.orienter_seeds, 0)):
+        if value < least:
+            raise InputError(f"{flag} must be at least {least}, got {value}")
 
     progress = None if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
     written = build_report(args.db, args.output, references=args.reference, n_boot=args.bootstrap,
