@@ -157,6 +157,16 @@ def _truth_scores(payload, flipped) -> dict:
     return ground_truth_scores(flipped, instance.truth_flipped, weights)
 
 
+def _spin_truth_scores(payload, spins) -> dict:
+    """:func:`_truth_scores` of a spin vector, remembered per instance: most runs of a campaign
+    find the same few solutions, and the winding-number sign vote is the costly part."""
+    cache = payload.setdefault("_truth_scores_by_spins", {})
+    key = np.asarray(spins, dtype=np.int8).tobytes()
+    if key not in cache:
+        cache[key] = _truth_scores(payload, _spins_to_flips(payload, spins))
+    return dict(cache[key])
+
+
 def _result_row(result) -> dict:
     spins = np.asarray(result.spins, dtype=np.int8)
     info = dict(result.info or {})
@@ -193,7 +203,7 @@ def execute_task(task: dict, payload: dict, solver) -> dict:
         row = _result_row(result)
         spins = row["spins"]
         if payload["instance"] is not None and spins is not None and row["status"] in ("ok", "timeout"):
-            row.update(_truth_scores(payload, _spins_to_flips(payload, spins)))
+            row.update(_spin_truth_scores(payload, spins))
         return row
     if payload["instance"] is None:
         from qubo_bench.errors import InputError
