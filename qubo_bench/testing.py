@@ -233,13 +233,14 @@ def check_agrees_with_exhaustive(solver):
 def check_time_limit_honoured(solver):
     """With a time limit, the run ends in time (plus a little slack) with valid spins.
 
-    Uses a hard dense problem of n = 34 (too big to enumerate in time) and one of n = 300.
-    A solver may decline a problem (``skip``).
+    Uses dense problems of n = 34 (too big to enumerate in time) and n = 150 (too big to anneal
+    with neal's defaults in time). A solver may decline a problem (``skip``). The slack absorbs
+    scheduling noise on a busy machine, not a solver that ignores its limit.
     """
     warm_up = getattr(solver, "warm_up", None)
     if warm_up is not None:
         warm_up()
-    for problem in (random_problem(34, seed=80), random_problem(300, seed=81, linear=False)):
+    for problem in (random_problem(34, seed=80), random_problem(150, seed=81, linear=False)):
         result = run(solver, problem, time_limit=TIME_LIMIT, seed=0)
         if result.status == "skipped":
             continue
