@@ -15,7 +15,7 @@ from qubo_bench.campaign.store import ResultStore
 from qubo_bench.errors import InputError
 from qubo_bench.report import curves, tables
 from qubo_bench.report.figures import write_curve
-from qubo_bench.report.writers import to_markdown, write_table
+from qubo_bench.report.writers import short_labels, to_markdown, write_table
 
 __all__ = ["Results", "load_results", "build_report", "CURVE_FUNCTIONS"]
 
@@ -140,6 +140,7 @@ def _summary_lines(results: Results, summary_rows) -> list:
             lines.append("- argmin E equals the truth (up to a global flip) on every instance of: "
                          + ", ".join(good) + ".")
     kinds = {run["solver"]: run.get("kind", "solver") for run in results.runs}
+    shown = short_labels(kinds)
     by_solver = {}
     for row in summary_rows:
         if row.get("success_rate") is not None and not math.isnan(row["success_rate"]):
@@ -149,7 +150,7 @@ def _summary_lines(results: Results, summary_rows) -> list:
                         key=lambda kv: -sum(kv[1]) / len(kv[1]))
         if ranked:
             lines.append(f"- Mean over families of the share of runs reaching E*, {what}: " + ", ".join(
-                f"{s.split('[', 1)[0]} {sum(v) / len(v):.2f}" for s, v in ranked) + ".")
+                f"{shown[s]} {sum(v) / len(v):.2f}" for s, v in ranked) + ".")
     best = {}
     for row in summary_rows:
         accuracy = row.get("accuracy")
@@ -158,7 +159,7 @@ def _summary_lines(results: Results, summary_rows) -> list:
                 best[row["family"]] = (row["solver"], accuracy)
     if best:
         lines.append("- Highest mean ground-truth accuracy per family: " + "; ".join(
-            f"{family} {solver.split('[', 1)[0]} ({accuracy:.3f})" for family, (solver, accuracy) in sorted(best.items()))
+            f"{family} {shown[solver]} ({accuracy:.3f})" for family, (solver, accuracy) in sorted(best.items()))
             + ".")
     finished = [run["finished_at"] for run in results.runs if run.get("finished_at")]
     if finished:

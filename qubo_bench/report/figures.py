@@ -13,9 +13,9 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from qubo_bench.report.curves_data import Curve
-from qubo_bench.report.writers import Column, Table, write_table
+from qubo_bench.report.writers import Column, Table, short_labels, write_table
 
-__all__ = ["new_figure", "draw_curve", "save_figure", "write_curve", "series_colors", "legend_labels"]
+__all__ = ["new_figure", "draw_curve", "save_figure", "write_curve", "series_colors"]
 
 # One colour per label, stable across figures (tab10, colour-blind friendlier than the default cycle
 # only in its order; markers make series distinguishable in grey-scale print too).
@@ -28,19 +28,6 @@ def series_colors(labels) -> dict:
     """Map each label to a (colour, marker) pair, in sorted label order so figures agree."""
     return {label: (_PALETTE[k % len(_PALETTE)], _MARKERS[k % len(_MARKERS)])
             for k, label in enumerate(sorted(set(labels)))}
-
-
-def legend_labels(labels) -> dict:
-    """Labels for a legend: ``neal[num_reads=20]`` becomes ``neal`` when the base names stay unique.
-
-    Parameters are long and listed in the report's solver table; the figure's CSV keeps the full
-    labels.
-    """
-    labels = list(labels)
-    short = [label.split("[", 1)[0] for label in labels]
-    if len(set(short)) == len(set(labels)):
-        return dict(zip(labels, short))
-    return {label: label for label in labels}
 
 
 def new_figure(width=6.4, height=4.2) -> Figure:
@@ -64,7 +51,7 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     fig = new_figure()
     ax = fig.add_subplot()
     styles = styles or series_colors(s.label for s in curve.series)
-    names = legend_labels(s.label for s in curve.series)
+    names = short_labels(s.label for s in curve.series)
     for axis, scale in (("x", curve.xscale), ("y", curve.yscale)):
         kwargs = {"linthresh": 1e-6} if scale == "symlog" else {}
         getattr(ax, f"set_{axis}scale")(scale, **kwargs)

@@ -15,6 +15,7 @@ from qubo_bench.orientation import face_flips, outward_spins
 from qubo_bench.report.gallery import Orientation, write_gallery
 from qubo_bench.report.paper_cases import spins_of_flips
 from qubo_bench.report.rebuild import rebuild_instance
+from qubo_bench.report.writers import short_labels
 from qubo_bench.scoring import differs_beyond_global_flip
 
 __all__ = ["report_galleries", "GALLERY_ORDER"]
@@ -62,7 +63,8 @@ def _row(results, key, record, prepared):
     given, exact = spins_of_flips(patches, np.zeros(instance.n_faces, bool))
     orientations = [
         Orientation("input", np.zeros(instance.n_faces, bool), problem.energy(given) if exact else None),
-        Orientation(f"energy optimum ({reference.solver.split('[', 1)[0]}{', proven' if reference.proven else ''})",
+        Orientation(f"energy optimum ({short_labels(r['solver'] for r in results.runs)[reference.solver]}"
+                    f"{', proven' if reference.proven else ''})",
                     face_flips(patches, spins), problem.energy(spins)),
         Orientation("truth", instance.truth_flipped.copy(), problem.energy(truth)),
     ]

@@ -12,7 +12,7 @@ import math
 import os
 from dataclasses import dataclass, field
 
-__all__ = ["Column", "Table", "format_value", "to_markdown", "to_latex", "to_csv", "write_table"]
+__all__ = ["Column", "Table", "format_value", "short_labels", "to_markdown", "to_latex", "to_csv", "write_table"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,23 @@ class Table:
     def column(self, key):
         """The values of column ``key``, one per row (None where a row lacks it)."""
         return [row.get(key) for row in self.rows]
+
+
+def short_labels(labels) -> dict:
+    """Labels for people: ``neal[num_reads=20]`` becomes ``neal`` when the base names stay unique.
+
+    Parameters are long and listed in full in the report's solver table and in every CSV.
+
+    Returns
+    -------
+    dict
+        label -> shown label.
+    """
+    labels = list(dict.fromkeys(labels))
+    short = [label.split("[", 1)[0] for label in labels]
+    if len(set(short)) == len(labels):
+        return dict(zip(labels, short))
+    return {label: label for label in labels}
 
 
 def _is_missing(value) -> bool:
