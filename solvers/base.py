@@ -123,10 +123,10 @@ class Solver:
         @functools.wraps(init)
         def checked_init(self, *args, **params):
             if args:
-                raise ParameterError(f"{cls.__name__} takes keyword parameters only, got {len(args)} positional")
+                raise ParameterError(f"{type(self).__name__} takes keyword parameters only, got {len(args)} positional")
             unknown = [k for k in params if k not in allowed]
             if unknown:
-                label = cls.name or cls.__name__
+                label = type(self).name or type(self).__name__
                 known = ", ".join(allowed) or "none"
                 raise ParameterError(
                     f"solver {label!r} has no parameter {unknown[0]!r}; its parameters are: {known}"
