@@ -8,7 +8,9 @@ Usage::
 - **Overhead per run**: a trivial solver (returns at once) on tiny random Ising problems, one
   worker; (session wall time − instance preparation − Σ solver wall time) / runs, after the
   worker has started (the start-up and warm-up are reported separately).
-- **Speed-up**: the same CPU-bound runs (neal on random dense problems) with 1 and 2 workers.
+- **Speed-up**: the same CPU-bound runs (neal on random dense problems) with 1 and 2 workers,
+  and how busy the workers were (Σ solver time / (workers × session)): a runner property that
+  holds even when other jobs on the machine eat the speed-up.
 - **Default campaign**: wall time of ``qubo-bench run`` with the embedded campaign, fresh store.
 
 The machine may be shared: numbers are wall-clock and include whatever else runs.
@@ -110,6 +112,7 @@ def measure_overhead(tmp: str, repetitions: int = 10) -> dict:
 def measure_speedup(tmp: str, trials: int = 3) -> dict:
     """Wall time of the same CPU-bound runs with 1 and 2 workers, alternating, ``trials`` times each."""
     one_times, two_times, same = [], [], True
+    busy = {1: [], 2: []}
     for trial in range(trials):
         timings = {}
         energies = {}
@@ -117,12 +120,16 @@ def measure_speedup(tmp: str, trials: int = 3) -> dict:
             outcome, runs = _run(SPEEDUP_CAMPAIGN, workers, os.path.join(tmp, f"speedup{workers}-{trial}.sqlite"))
             timings[workers] = outcome.elapsed - outcome.prepare_time
             energies[workers] = {r["run_key"]: r["energy"] for r in runs}
+            # Share of the session each worker spent inside a solver: the runner keeps the
+            # workers busy if this is near 1, whatever the machine's load does to the speed-up.
+            busy[workers].append(sum(r["wall_time"] for r in runs) / (workers * timings[workers]))
         one_times.append(timings[1])
         two_times.append(timings[2])
         same = same and energies[1] == energies[2]
     one, two = float(np.median(one_times)), float(np.median(two_times))
     return {"runs": outcome.ran, "one_worker_s": one, "two_workers_s": two, "speedup": one / two,
-            "trials": list(zip(one_times, two_times)), "identical_energies": same}
+            "trials": list(zip(one_times, two_times)), "identical_energies": same,
+            "busy_one": float(np.median(busy[1])), "busy_two": float(np.median(busy[2]))}
 
 
 def measure_default(tmp: str) -> dict:
@@ -149,7 +156,9 @@ def main(argv=None) -> int:
         trials = ", ".join(f"{a:.2f}/{b:.2f}" for a, b in speedup["trials"])
         print(f"speed-up: {speedup['runs']} neal runs, medians of 3 alternating trials: 1 worker "
               f"{speedup['one_worker_s']:.2f} s, 2 workers {speedup['two_workers_s']:.2f} s -> x{speedup['speedup']:.2f} "
-              f"(trials, 1/2 workers: {trials}; identical energies: {speedup['identical_energies']})")
+              f"(trials, 1/2 workers: {trials}; identical energies: {speedup['identical_energies']}); "
+              f"workers busy in solvers {100 * speedup['busy_one']:.0f}% (1) and {100 * speedup['busy_two']:.0f}% (2) "
+              f"of the session")
         if args.default:
             result = measure_default(tmp)
             print(f"default campaign: {result['wall_s']:.1f} s wall (exit {result['exit']}); {' '.join(result['summary'])}")
