@@ -351,6 +351,9 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
             outcome.skipped += 1
             continue
         tasks.append(task)
+    # Largest instances first (the longest runs, as far as n tells), so the campaign does not end
+    # with one worker busy and the others idle; runs of an instance stay together (payload cache).
+    tasks.sort(key=lambda t: (-t["n"], t["instance_key"]))
     payloads = {inst.key: inst.payload() for inst in prepared}
     bar = tqdm(total=len(tasks), desc=campaign.name, unit="run", disable=not progress, file=stream,
                smoothing=0.1)
