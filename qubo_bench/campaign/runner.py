@@ -225,7 +225,7 @@ class CampaignOutcome:
     Attributes
     ----------
     total : int
-        Runs the campaign defines.
+        Distinct runs the campaign defines (two entries that build the same content are one).
     already_done : int
         Runs found in the store and skipped (resume).
     skipped : int
@@ -337,8 +337,8 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
     prepare_time = time.monotonic() - began
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
-    outcome = CampaignOutcome(total=len(plan), statuses={}, prepare_time=prepare_time,
-                              run_keys={task["run_key"]: task["solver"] for task, _ in plan})
+    run_keys = {task["run_key"]: task["solver"] for task, _ in plan}
+    outcome = CampaignOutcome(total=len(run_keys), statuses={}, prepare_time=prepare_time, run_keys=run_keys)
     tasks = []
     seen = set()
     for task, reason in plan:
