@@ -177,3 +177,28 @@ def test_store_keeps_a_row_once(tmp_path):
     with pytest.raises(ValueError, match="not a usable results database"):
         (tmp_path / "junk.sqlite").write_bytes(b"this is not sqlite" * 100)
         ResultStore(tmp_path / "junk.sqlite")
+
+
+def test_runs_are_keyed_by_content_not_by_entry(tmp_path):
+    text = """
+[[instances]]
+family = "random_ising"
+params = { n = 4 }
+
+[[instances]]
+family = "random_ising"
+params = { n = 4, density = 1.0 }   # the same numbers, spelled differently
+
+[[solvers]]
+name = "campaign_solvers:InstantSolver"
+
+[[solvers]]
+name = "campaign_solvers:InstantSolver"
+params = { delay = 0.0 }            # the default, spelled out
+label = "instant-again"
+"""
+    campaign = parse_campaign(text, path="dup.toml")
+    assert len(campaign.instances) == 2 and len(campaign.solvers) == 2
+    with ResultStore(tmp_path / "dup.sqlite") as store:
+        outcome = run_campaign(campaign, store, LocalExecutor(1), progress=False)
+        assert outcome.total == 1 and outcome.ran == 1 and store.count_runs() == 1
