@@ -78,24 +78,38 @@ def quadrature(instance, patches, degree, faces=None, face_patch=None, n=None):
     return assembly.facet_quadrature_matrix(instance.vertices, faces, face_patch, n, order=degree)
 
 
-def neighbourhood(instance, patches, size: int = 6):
-    """Faces, patch ids and boundary edges of patch 0 and its ``size − 1`` nearest patches."""
+def neighbourhood(instance, patches, centre: int, partner: int, size: int = 6):
+    """Faces, patch ids and boundary edges of patches ``centre``, ``partner`` and the nearest others.
+
+    Returns
+    -------
+    faces (f, 3), face_patch (f,), edges (e, 2), edge_patch (e,), renumbered 0..size−1; size
+    """
     centroids = np.array([instance.vertices[patches.oriented_faces[patches.face_patch == i]].mean(axis=(0, 1))
                           for i in range(patches.n_patches)])
-    chosen = np.argsort(np.linalg.norm(centroids - centroids[0], axis=1))[:size]
+    nearest = [int(i) for i in np.argsort(np.linalg.norm(centroids - centroids[centre], axis=1)) if i != partner]
+    chosen = np.array(([centre, partner] + [i for i in nearest if i != centre])[:size])
     remap = np.full(patches.n_patches, -1)
-    remap[chosen] = np.arange(size)
+    remap[chosen] = np.arange(len(chosen))
     faces = np.isin(patches.face_patch, chosen)
     edges = np.isin(patches.boundary_patch, chosen)
     return (patches.oriented_faces[faces], remap[patches.face_patch[faces]], patches.boundary_edges[edges],
-            remap[patches.boundary_patch[edges]], size)
+            remap[patches.boundary_patch[edges]], len(chosen))
+
+
+def worst_pair(Q: np.ndarray, reference: np.ndarray):
+    """(i, j) of the largest off-diagonal error."""
+    error = np.abs(Q - reference)
+    np.fill_diagonal(error, -1.0)
+    i, j = np.unravel_index(np.argmax(error), error.shape)
+    return int(i), int(j)
 
 
 def compare_methods(name, instance, repeats, max_full_points, degrees=QUADRATURE_DEGREES, timed_degrees=(1, 4)):
     """Boundary vs facet quadrature at matched accuracy on one instance.
 
-    The quadrature's error by degree is measured on the neighbourhood of one patch (its nearest
-    pairs, the worst ones); its full-instance time is measured at ``timed_degrees`` and at the
+    The quadrature's error by degree is measured on a neighbourhood of the patch pair where its
+    error is largest at the lowest timed degree; its full-instance time is measured at ``timed_degrees`` and at the
     matched degree when that has at most ``max_full_points`` rule points, else extrapolated with
     the linear model t = a + b·(points) fitted to the timed degrees (never below the slowest).
     """
@@ -108,7 +122,19 @@ def compare_methods(name, instance, repeats, max_full_points, degrees=QUADRATURE
     row.update(boundary_time=t_boundary, boundary_time_default_eps=t_default_eps,
                boundary_error=offdiagonal_error(result.Q, reference), segment_pairs=result.info["n_pairs"])
 
-    faces, face_patch, edges, edge_patch, n = neighbourhood(instance, patches)
+    timed = []
+    for degree in timed_degrees:
+        seconds, q = median_time(lambda: quadrature(instance, patches, degree), 1)
+        timed.append({"degree": degree, "points": len(assembly.triangle_rule(degree)[1]), "seconds": seconds,
+                      "error": offdiagonal_error(q.Q, reference)})
+        row["quadrature_pairs"] = q.info["n_pairs"]
+        if degree == timed_degrees[0]:
+            centre, partner = worst_pair(q.Q, reference)
+    row["quadrature_timed"] = timed
+
+    # the quadrature's error by degree where it is worst: around the pair worst at the lowest degree
+    faces, face_patch, edges, edge_patch, n = neighbourhood(instance, patches, centre, partner)
+    row["neighbourhood"] = {"worst_pair": [centre, partner], "faces": int(len(faces))}
     local_reference = assembly.boundary_matrix_3d(instance.vertices, edges, edge_patch, n, eps=COMPARISON_EPS,
                                                   order=16).Q
     local_boundary = assembly.boundary_matrix_3d(instance.vertices, edges, edge_patch, n, eps=COMPARISON_EPS).Q
@@ -120,14 +146,6 @@ def compare_methods(name, instance, repeats, max_full_points, degrees=QUADRATURE
         ladder.append({"degree": degree, "points": points, "error_local": offdiagonal_error(Q, local_reference)})
     row["quadrature_ladder"] = ladder
     matched = next((step for step in ladder if step["error_local"] <= row["boundary_error_local"]), None)
-
-    timed = []
-    for degree in timed_degrees:
-        seconds, q = median_time(lambda: quadrature(instance, patches, degree), 1)
-        timed.append({"degree": degree, "points": len(assembly.triangle_rule(degree)[1]), "seconds": seconds,
-                      "error": offdiagonal_error(q.Q, reference)})
-        row["quadrature_pairs"] = q.info["n_pairs"]
-    row["quadrature_timed"] = timed
     slope, intercept = np.polyfit([t["points"] for t in timed], [t["seconds"] for t in timed], 1)
     target = matched if matched is not None else ladder[-1]
     row["matched_degree"] = target["degree"]
@@ -148,20 +166,22 @@ def compare_methods(name, instance, repeats, max_full_points, degrees=QUADRATURE
 
 
 def throughput(instance, repeats):
+    """Boundary-method rate on 1 thread and the 2-thread speed-up (runs interleaved against load drift)."""
     patches = extract_patches(instance)
-    out = {}
-    for threads in (1, 2):
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-        seconds, result = median_time(lambda: boundary(instance, patches), repeats)
-        out[threads] = {"seconds": seconds, "pairs": result.info["n_pairs"], "evaluations": result.info["n_evaluations"]}
+    times = {1: [], 2: []}
+    result = None
+    for _ in range(repeats):
+        for threads in (1, 2):
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            seconds, result = median_time(lambda: boundary(instance, patches), 1)
+            times[threads].append(seconds)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    one = out[1]
+    one, two = statistics.median(times[1]), statistics.median(times[2])
+    pairs, evaluations = result.info["n_pairs"], result.info["n_evaluations"]
     return {
-        "pairs_per_second_per_core": one["pairs"] / one["seconds"],
-        "evaluations_per_second_per_core": one["evaluations"] / one["seconds"],
-        "time_1_thread": one["seconds"], "time_2_threads": out[2]["seconds"],
-        "speedup_2_threads": one["seconds"] / out[2]["seconds"],
-        "pairs": one["pairs"], "evaluations": one["evaluations"],
+        "pairs_per_second_per_core": pairs / one, "evaluations_per_second_per_core": evaluations / one,
+        "time_1_thread": one, "time_2_threads": two, "speedup_2_threads": one / two,
+        "pairs": pairs, "evaluations": evaluations,
     }
 
 
@@ -232,7 +252,9 @@ def report(results):
               f"segments ({row['segment_pairs']} segment pairs; {row['quadrature_pairs']} facet pairs)")
         print(f"  boundary (order 8, eps 1e-9): {row['boundary_time']:.3f} s, error {row['boundary_error']:.1e} "
               f"(neighbourhood {row['boundary_error_local']:.1e}); at the default eps: {row['boundary_time_default_eps']:.3f} s")
-        print("  facet quadrature, error on the neighbourhood of patch 0 by degree:")
+        pair = row["neighbourhood"]["worst_pair"]
+        print(f"  facet quadrature, error by degree around its worst patch pair {pair[0]}-{pair[1]} "
+              f"({row['neighbourhood']['faces']} faces):")
         for step in row["quadrature_ladder"]:
             print(f"    degree {step['degree']:2d} ({step['points']:3d} points): {step['error_local']:.1e}")
         timed = ", ".join(f"degree {t['degree']} {t['seconds']:.2f} s (error {t['error']:.1e})" for t in row["quadrature_timed"])
