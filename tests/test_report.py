@@ -219,3 +219,12 @@ def test_accuracy_by_method_matches_the_runs(report):
     row = rows["gaps2d", "neal"]
     assert float(row["mean"]) == pytest.approx(np.mean(neal)) and float(row["worst"]) == pytest.approx(min(neal))
     assert row["runs"] == str(len(neal) + 1) and row["errors"] == "1"  # the crashed run
+
+
+def test_short_labels_keep_what_tells_configurations_apart():
+    from qubo_bench.report.writers import short_labels
+
+    shown = short_labels(["neal[num_reads=20]", "neal[num_reads=20,num_sweeps=100]", "exhaustive[num_threads=1]"])
+    assert shown == {"neal[num_reads=20]": "neal", "neal[num_reads=20,num_sweeps=100]": "neal[num_sweeps=100]",
+                     "exhaustive[num_threads=1]": "exhaustive"}
+    assert short_labels(["a[x=1,y=2]", "a[x=1,y=3]"]) == {"a[x=1,y=2]": "a[y=2]", "a[x=1,y=3]": "a[y=3]"}

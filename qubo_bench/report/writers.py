@@ -62,7 +62,8 @@ class Table:
 
 
 def short_labels(labels) -> dict:
-    """Labels for people: ``neal[num_reads=20]`` becomes ``neal`` when the base names stay unique.
+    """Labels for people: ``neal[num_reads=20]`` becomes ``neal`` when it is the only neal, and two
+    neal configurations keep only the parameters in which they differ.
 
     Parameters are long and listed in full in the report's solver table and in every CSV.
 
@@ -72,10 +73,23 @@ def short_labels(labels) -> dict:
         label -> shown label.
     """
     labels = list(dict.fromkeys(labels))
-    short = [label.split("[", 1)[0] for label in labels]
-    if len(set(short)) == len(labels):
-        return dict(zip(labels, short))
-    return {label: label for label in labels}
+    groups = {}
+    for label in labels:
+        base, _, rest = label.partition("[")
+        groups.setdefault(base, []).append((label, rest[:-1].split(",") if rest.endswith("]") else []))
+    shown = {}
+    for base, members in groups.items():
+        if len(members) == 1:
+            shown[members[0][0]] = base
+            continue
+        # Several configurations of one solver: keep only the parameters in which they differ.
+        common = set.intersection(*(set(tokens) for _, tokens in members))
+        for label, tokens in members:
+            kept = [t for t in tokens if t not in common]
+            shown[label] = f"{base}[{','.join(kept)}]" if kept else base
+    if len(set(shown.values())) != len(labels):
+        return {label: label for label in labels}
+    return shown
 
 
 def _is_missing(value) -> bool:
