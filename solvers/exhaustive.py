@@ -1,7 +1,8 @@
 """Exhaustive search: the exact minimum, its degeneracy and a proof, by Gray-code enumeration.
 
 The 2ⁿ assignments are enumerated in Gray-code order, one spin flip per step, with the local
-fields of the enumerated spins updated incrementally (O(r) per step for r enumerated spins). When
+fields of the enumerated spins updated incrementally; at each step the 2^5 settings of the five
+lowest spins are evaluated at once from a table (see :mod:`solvers._exhaustive_kernel`). When
 h = 0 the energy is symmetric under s → −s, so the last spin is fixed to +1 and the count
 doubled. The remaining spins are split into a prefix (fixed per block) and a suffix (enumerated
 inside the block); blocks run in parallel (numba ``prange``), each writing its own best energy,
@@ -84,6 +85,8 @@ class ExhaustiveSolver(Solver):
         r = min(m, _BLOCK_BITS)
         p = m - r
         num_blocks = 1 << p
+        low = min(r, kernel.LOW_BITS)
+        sigma, e_low = kernel.low_table(J, low)
         tol = self.tie_tolerance
         if tol is None:
             tol = 1e-9 * float(np.abs(np.triu(J, 1)).sum() + np.abs(h).sum())
@@ -93,7 +96,7 @@ class ExhaustiveSolver(Solver):
         numba.set_num_threads(threads)
         try:
             best_energy = np.inf
-            best_block = best_step = 0
+            best_block = best_state = 0
             count = 0
             trace = []
             done = 0
@@ -101,16 +104,17 @@ class ExhaustiveSolver(Solver):
             while done < num_blocks:
                 stop = min(num_blocks, done + chunk)
                 energies = np.empty(stop - done)
-                steps = np.empty(stop - done, np.int64)
+                states = np.empty(stop - done, np.int64)
                 counts = np.empty(stop - done, np.int64)
                 call_start = deadline.elapsed()
-                kernel.enumerate_prefixes(J, J2, h, const, base, r, p, done, stop, tol, energies, steps, counts)
+                kernel.enumerate_prefixes(J, J2, h, const, base, r, p, low, sigma, e_low, done, stop, tol,
+                                          energies, states, counts)
                 call_time = deadline.elapsed() - call_start
                 k = int(np.argmin(energies))
                 if energies[k] < best_energy - tol:
                     count = 0
                 if energies[k] < best_energy:
-                    best_energy, best_block, best_step = float(energies[k]), done + k, int(steps[k])
+                    best_energy, best_block, best_state = float(energies[k]), done + k, int(states[k])
                     trace.append((deadline.elapsed(), best_energy))
                 count += int(counts[energies <= best_energy + tol].sum())
                 done = stop
@@ -127,9 +131,7 @@ class ExhaustiveSolver(Solver):
             numba.set_num_threads(previous_threads)
 
         spins = base.copy()
-        for k in range(r):
-            gray = best_step ^ (best_step >> 1)
-            spins[k] = 1.0 if (gray >> k) & 1 else -1.0
+        kernel.set_prefix(spins, 0, r, best_state)  # bit k of the state ⇔ s_k = +1
         kernel.set_prefix(spins, r, p, best_block)
         spins = spins.astype(np.int8)
         finished = done == num_blocks

@@ -52,10 +52,12 @@ def test_degeneracy_counts_the_full_space(solver):
     assert solver.solve(IsingProblem(np.zeros((n, n))), seed=0).info["degeneracy"] == 2**n
 
 
+@pytest.mark.parametrize("block_bits", [3, 7])
 @pytest.mark.parametrize("linear", [True, False])
-def test_parallel_blocks_merge_correctly(monkeypatch, solver, linear):
-    # Small blocks force many prefixes (2^7 blocks of 2^3 steps), exercising the merge.
-    monkeypatch.setattr(exhaustive_module, "_BLOCK_BITS", 3)
+def test_parallel_blocks_merge_correctly(monkeypatch, solver, linear, block_bits):
+    # Small blocks force many prefixes (e.g. 2^7 blocks of 2^3 settings), exercising the merge;
+    # 7 bits also exercises the Gray-coded spins above the table spins inside a block.
+    monkeypatch.setattr(exhaustive_module, "_BLOCK_BITS", block_bits)
     problem = random_problem(11, seed=7, kind="integer", linear=linear)
     result = solver.solve(problem, seed=0)
     optimum, degeneracy, _ = brute_force(problem)
