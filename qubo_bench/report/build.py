@@ -78,22 +78,16 @@ def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
 
 
 def assembly_rows(results: Results) -> list:
-    """One row per (instance, assembly method) with its assembly time, from the instance records.
+    """One row per instance with the assembly time the campaign stored (its one method).
 
-    The campaign stores the assembly it did in each instance's ``meta["assembly"]`` (method and
-    wall time); an instance assembled several ways lists each under ``meta["assembly_times"]``.
+    The campaign records the assembly it did in each instance's ``meta["assembly"]`` (method,
+    dimension, and the wall time of patch extraction plus assembly).
     """
     rows = []
     for record in results.instances.values():
-        meta = record.get("meta") or {}
-        timings = meta.get("assembly_times")
-        if isinstance(timings, dict):
-            for method, seconds in timings.items():
-                rows.append({"method": method, "n": record.get("n"), "assembly_time": seconds})
-            continue
-        assembly = meta.get("assembly")
+        assembly = (record.get("meta") or {}).get("assembly")
         if isinstance(assembly, dict) and assembly.get("time") is not None:
-            rows.append({"method": assembly.get("method", "?"), "n": record.get("n"),
+            rows.append({"method": assembly.get("method", "?"), "dim": record.get("dim"), "n": record.get("n"),
                          "assembly_time": assembly["time"]})
     return rows
 
