@@ -101,8 +101,8 @@ def bench_exhaustive(args) -> None:
         done = result.status == "ok"
         steps = 2 ** (n - 1)
         rate = steps * result.info["blocks_done"] / result.info["blocks"] / result.wall_time
-        rows.append({"n": n, "wall_time": result.wall_time, "status": result.status, "flips_per_s": rate})
-        print(f"n = {n}: {result.wall_time:7.2f} s  {result.status:7s}  {rate / 1e6:7.0f} M flips/s "
+        rows.append({"n": n, "wall_time": result.wall_time, "status": result.status, "assignments_per_s": rate})
+        print(f"n = {n}: {result.wall_time:7.2f} s  {result.status:7s}  {rate / 1e6:7.0f} M assignments/s "
               f"degeneracy {result.info['degeneracy']}", flush=True)
         if not done:
             break
