@@ -226,7 +226,7 @@ SECTIONS = {"exhaustive": bench_exhaustive, "cpsat": bench_cpsat, "neal": bench_
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sections", nargs="*", choices=[*SECTIONS, []], help="sections to run (default: all)")
+    parser.add_argument("sections", nargs="*", metavar="SECTION", help=f"any of {', '.join(SECTIONS)} (default: all)")
     parser.add_argument("--orlib", type=Path, default=ROOT.parent / "shared" / "data" / "orlib-bqp")
     parser.add_argument("--exhaustive-budget", type=float, default=60.0)
     parser.add_argument("--exhaustive-start", type=int, default=30)
@@ -238,6 +238,9 @@ def main(argv=None) -> int:
     parser.add_argument("--overhead-repeats", type=int, default=7)
     parser.add_argument("--json", type=Path, default=None, help="also write the numbers to this file")
     args = parser.parse_args(argv)
+    unknown = [name for name in args.sections if name not in SECTIONS]
+    if unknown:
+        parser.error(f"unknown section {unknown[0]!r}; choose from {', '.join(SECTIONS)}")
     print(f"qubo-bench solver benchmarks; {load()}")
     for name in args.sections or list(SECTIONS):
         SECTIONS[name](args)
