@@ -53,7 +53,7 @@ def ising_energy(Q, s, h=None, offset=0.0) -> float:
     return float(ising_energies(Q, s[None, :], h, offset)[0])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: identity is content_hash(), not ==
 class IsingProblem:
     """An Ising minimization problem E(s) = sᵀQs + hᵀs + offset.
 

@@ -22,3 +22,11 @@ def test_energy_matches_explicit_sum():
 def test_bad_problems_are_rejected(Q):
     with pytest.raises(ValueError):
         IsingProblem(Q)
+
+
+def test_problems_are_hashable_and_identified_by_content():
+    a = IsingProblem(np.eye(2))
+    b = IsingProblem(np.eye(2))
+    assert len({a, b}) == 2  # identity semantics; content identity is content_hash()
+    assert a.content_hash() == b.content_hash()
+    assert a.content_hash() != IsingProblem(2 * np.eye(2)).content_hash()
