@@ -1,17 +1,17 @@
 """Splitting pair loops into race-free work items, and reducing item rows to a patch matrix.
 
 Shared by the boundary and facet-quadrature assemblies (see ``_kernels_boundary``'s docstring for
-the scheme). Items are runs of at most ``chunk`` consecutive pieces of one patch; the kernels run
-them with a dynamic schedule (``numba.parallel_chunksize(1)``) because early items pair with more
-pieces than late ones.
+the scheme). Items are runs of at most ``chunk`` consecutive pieces of one patch. An item pairs its
+pieces with all later ones, so cost falls from the first item to the last; numba's ``prange``
+hands each thread one contiguous block of iterations (``numba.set_parallel_chunksize`` did not
+rebalance this under the OpenMP layer), so the items are *folded*, ordered first, last, second,
+second to last, ..., which makes every contiguous block cost about the same.
 """
 
 from __future__ import annotations
 
-import contextlib
 import time
 
-import numba
 import numpy as np
 
 #: Target number of work items (beyond one per patch): enough for dynamic load balancing.
@@ -36,6 +36,7 @@ def work_items(sorted_patch: np.ndarray, n_patches: int, chunk: int | None = Non
     Returns
     -------
     item_first, item_stop : (T,) int64
+        In folded order (see the module docstring).
     item_patch : (T,) int64
     """
     m = len(sorted_patch)
@@ -49,7 +50,17 @@ def work_items(sorted_patch: np.ndarray, n_patches: int, chunk: int | None = Non
     within = np.arange(len(item_patch)) - np.repeat(np.cumsum(n_chunks) - n_chunks, n_chunks)
     item_first = patch_start[item_patch] + within * chunk
     item_stop = np.minimum(item_first + chunk, patch_stop[item_patch])
-    return item_first.astype(np.int64), item_stop.astype(np.int64), item_patch
+    folded = fold(len(item_patch))
+    return (np.ascontiguousarray(item_first[folded], dtype=np.int64),
+            np.ascontiguousarray(item_stop[folded], dtype=np.int64), np.ascontiguousarray(item_patch[folded]))
+
+
+def fold(count: int) -> np.ndarray:
+    """(count,) int64 order 0, count − 1, 1, count − 2, ...: heavy and light items alternate."""
+    order = np.empty(count, dtype=np.int64)
+    order[0::2] = np.arange((count + 1) // 2)
+    order[1::2] = np.arange(count - 1, (count + 1) // 2 - 1, -1)
+    return order
 
 
 def patch_stops(sorted_patch: np.ndarray, n_patches: int) -> np.ndarray:
@@ -72,17 +83,6 @@ def reduce_upper(item_rows: np.ndarray, item_patch: np.ndarray, n_patches: int) 
     upper = np.zeros((n_patches, n_patches))
     np.add.at(upper, item_patch, item_rows)
     return upper + np.triu(upper, 1).T
-
-
-@contextlib.contextmanager
-def dynamic_schedule():
-    """Run numba ``prange`` loops with chunks of one iteration taken dynamically."""
-    previous = numba.get_parallel_chunksize()
-    numba.set_parallel_chunksize(1)
-    try:
-        yield
-    finally:
-        numba.set_parallel_chunksize(previous)
 
 
 def bounding_box_diagonal(vertices: np.ndarray) -> float:

@@ -17,7 +17,6 @@ from assembly._kernels_boundary import _boundary_items_3d, _endpoint_items_2d
 from assembly._work import (
     Stopwatch,
     bounding_box_diagonal,
-    dynamic_schedule,
     reduce_upper,
     sort_by_patch,
     work_items,
@@ -125,11 +124,10 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     tol = COINCIDENCE_TOL_REL * diagonal
     clock.lap("preprocessing")
 
-    with dynamic_schedule():
-        neumann, shared, n_evaluations = _boundary_items_3d(
-            starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches, eps_abs**2,
-            tol**2, nodes, weights, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
-        )
+    neumann, shared, n_evaluations = _boundary_items_3d(
+        starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches, eps_abs**2,
+        tol**2, nodes, weights, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
+    )
     clock.lap("kernel")
 
     Q = reduce_upper(neumann, item_patch, n_patches) / (4.0 * math.pi)
@@ -192,9 +190,8 @@ def boundary_matrix_2d(vertices, endpoints, endpoint_charge, endpoint_patch, n_p
     tol = COINCIDENCE_TOL_REL * diagonal
     clock.lap("preprocessing")
 
-    with dynamic_schedule():
-        log_sum, coincident = _endpoint_items_2d(positions, charge, patch, item_first, item_stop,
-                                                 n_patches, eps_abs**2, tol**2)
+    log_sum, coincident = _endpoint_items_2d(positions, charge, patch, item_first, item_stop,
+                                             n_patches, eps_abs**2, tol**2)
     clock.lap("kernel")
 
     Q = reduce_upper(log_sum, item_patch, n_patches) * (-1.0 / (2.0 * math.pi))

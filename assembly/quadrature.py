@@ -22,7 +22,7 @@ import numpy as np
 
 from assembly import _validate
 from assembly._kernels_quadrature import _facet_items_2d, _facet_items_3d
-from assembly._work import Stopwatch, dynamic_schedule, patch_stops, reduce_upper, sort_by_patch, work_items
+from assembly._work import Stopwatch, patch_stops, reduce_upper, sort_by_patch, work_items
 from assembly.boundary import EnergyMatrix
 from assembly.constants import DEFAULT_QUADRATURE_ORDER
 from assembly.quadrature_rules import segment_rule, triangle_rule
@@ -75,9 +75,8 @@ def facet_quadrature_matrix(vertices, faces, face_patch, n_patches, *, order=DEF
     clock.lap("preprocessing")
 
     kernel = _facet_items_3d if dim == 3 else _facet_items_2d
-    with dynamic_schedule():
-        sums = kernel(vertices, faces, sorted_patch, stops, item_first, item_stop, n_patches,
-                      np.asarray(points), np.asarray(weights))
+    sums = kernel(vertices, faces, sorted_patch, stops, item_first, item_stop, n_patches,
+                  np.asarray(points), np.asarray(weights))
     clock.lap("kernel")
 
     Q = reduce_upper(sums, item_patch, n_patches) / ((4.0 if dim == 3 else 2.0) * math.pi)
