@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-#: Target number of work items (beyond one per patch): enough for dynamic load balancing.
+#: Target number of work items (beyond one per patch): enough for evenly costed folded blocks.
 TARGET_ITEMS = 512
 
 
