@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from numba import njit
 
 #: Target number of work items (beyond one per patch): enough for evenly costed folded blocks.
 TARGET_ITEMS = 512
@@ -75,14 +76,28 @@ def reduce_upper(item_rows: np.ndarray, item_patch: np.ndarray, n_patches: int) 
     ----------
     item_rows : (T, n) float64
         Item t's sums for columns j ≥ item_patch[t] (the lower part is zero).
+    item_patch : (T,) int64
 
     Returns
     -------
     (n, n) float64, symmetric
     """
-    upper = np.zeros((n_patches, n_patches))
-    np.add.at(upper, item_patch, item_rows)
-    return upper + np.triu(upper, 1).T
+    return _reduce_and_mirror(np.ascontiguousarray(item_rows), np.ascontiguousarray(item_patch, dtype=np.int64),
+                              n_patches)
+
+
+@njit(cache=True)
+def _reduce_and_mirror(item_rows, item_patch, n_patches):
+    # Serial and in place: one (n, n) output, no temporary copies of it (Q can be large).
+    out = np.zeros((n_patches, n_patches))
+    for t in range(item_rows.shape[0]):
+        i = item_patch[t]
+        for j in range(i, n_patches):
+            out[i, j] += item_rows[t, j]
+    for i in range(n_patches):
+        for j in range(i + 1, n_patches):
+            out[j, i] = out[i, j]
+    return out
 
 
 def bounding_box_diagonal(vertices: np.ndarray) -> float:
