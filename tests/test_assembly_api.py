@@ -144,13 +144,15 @@ def test_cli_writes_every_format(tmp_path, capsys):
     spins = np.random.default_rng(0).choice([-1, 1], (20, problem.n))
     energies = problem.energies(spins)
     readers = {"bqm": formats.read_bqm, "orlib": formats.read_orlib, "mqlib": formats.read_mqlib}
+    capsys.readouterr()
     for name, reader in readers.items():
         path = tmp_path / f"energy.{name}"
-        assert cli_main(["assemble", str(source), "-o", str(path), "--format", name, "--eps", "2e-4", "--quiet"]) == 0
-        shift = reader(path).energies(spins) - energies
-        # QUBO text files cannot store the constant (solvers.formats); BQM files keep it
-        assert np.ptp(shift) < 1e-9 and (name != "bqm" or abs(shift[0]) < 1e-9)
-    assert "n=" in capsys.readouterr().out
+        assert cli_main(["assemble", str(source), "-o", str(path), "--format", name, "--eps", "2e-4"]) == 0
+        out = capsys.readouterr().out
+        # BQM files keep the constant; the QUBO text files cannot, so the command prints it
+        constant = float(out.split("E(s) = ")[1].split(" ")[0]) if name != "bqm" else 0.0
+        np.testing.assert_allclose(constant + reader(path).energies(spins), energies, rtol=1e-12, atol=1e-12)
+        assert ("E(s) = " in out) == (name != "bqm")
 
 
 @pytest.mark.parametrize("args,message", [

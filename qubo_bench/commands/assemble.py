@@ -45,15 +45,18 @@ def run(args) -> int:
     instance = load_geometry(args.input, weld=args.weld)
     model = assemble_instance(instance, method=args.method, eps=args.eps, order=args.order, strict=args.strict)
     problem = model.problem
+    constant = None  # the QUBO text formats cannot store it: E(s) = constant − xᵀWx
     if args.format == "npz":
         formats.write_energy_npz(args.output, problem, **energy_file_arrays(model))
     elif args.format == "bqm":
         formats.write_bqm(args.output, problem)
     elif args.format == "orlib":
-        formats.write_orlib(args.output, [problem])
+        constant = formats.write_orlib(args.output, [problem])[0]
     else:
-        formats.write_mqlib(args.output, problem, comment=f"qubo-bench assemble {args.input} --method {model.method}")
+        constant = formats.write_mqlib(args.output, problem, comment=f"qubo-bench assemble {args.input} --method {model.method}")
     if not args.quiet:
+        if constant is not None:
+            print(f"{args.output}: maximise x'Wx over x in {{0,1}}^n; E(s) = {constant!r} - x'Wx with s = 2x - 1")
         eps = f"eps={model.eps_rel:g} (abs {model.eps_abs:.3g})" if model.method == "boundary" else "no eps"
         print(
             f"{args.output}: n={problem.n} patches from {instance.n_faces} faces, method={model.method}, {eps}, "
