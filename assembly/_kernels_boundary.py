@@ -111,21 +111,24 @@ def _parallel_pair(a, da, la, c, db, eps2, tol2):
 
 
 @njit(cache=True)
-def _points_needed(delta, order, rho_limit):
-    """Fewest Gauss points whose error bound ρ^(−2n) matches ``order`` points at ρ = rho_limit.
+def _points_needed(delta, rho_thresholds):
+    """Fewest Gauss points whose error bound ρ^(−2n) matches ``order`` points at the limit ρ.
 
     ``delta`` is the distance of the nearest singularity from the interval in half-lengths; the
-    Bernstein ellipse through it has ρ = δ + sqrt(δ² + 1).
+    Bernstein ellipse through it has ρ = δ + sqrt(δ² + 1). ``rho_thresholds[n − 1]`` is the
+    smallest ρ for which n points suffice, ρ_limit^(order/n) (decreasing; the last is ρ_limit).
     """
     rho = delta + math.sqrt(delta * delta + 1.0)
-    if rho <= rho_limit:
-        return order
-    return min(order, int(math.ceil(order * math.log(rho_limit) / math.log(rho))))
+    order = rho_thresholds.shape[0]
+    for n in range(1, order):
+        if rho >= rho_thresholds[n - 1]:
+            return n
+    return order
 
 
 @njit(cache=True)
-def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, eta, max_depth,
-                  stack_lo, stack_hi, stack_depth):
+def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, rho_thresholds, eta,
+                  max_depth, stack_lo, stack_hi, stack_depth):
     """Softened Neumann integral ∫∫ dl·dl′/sqrt(r² + ε²) of segments k and l (MATH.md §3, §5).
 
     With D the distance between the segments and s = sqrt(D² + ε²):
@@ -143,6 +146,8 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
     ----------
     nodes, weights : (order, order) float64
         Row n − 1 holds the n-point Gauss–Legendre rule on [0, 1] in its first n entries.
+    rho_thresholds : (order,) float64
+        See ``_points_needed``.
 
     Returns
     -------
@@ -177,11 +182,9 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
     if crx * crx + cry * cry + crz * crz <= (PARALLEL_SINE * la * lb) ** 2 and gap < eta * la:
         value, shared = _parallel_pair(a, da, la, c, db, eps2, tol2)
         return value, shared, 1
-    order = nodes.shape[0]
-    rho_limit = 2.0 * eta + math.sqrt(4.0 * eta * eta + 1.0)
     if soft >= eta * lb:
-        na = _points_needed(2.0 * soft / la, order, rho_limit)
-        nb = _points_needed(2.0 * soft / lb, order, rho_limit)
+        na = _points_needed(2.0 * soft / la, rho_thresholds)
+        nb = _points_needed(2.0 * soft / lb, rho_thresholds)
         total = 0.0
         for g in range(na):
             u = nodes[na - 1, g]
@@ -223,7 +226,7 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
             stack_hi[top] = um
             stack_depth[top] = depth + 1
             continue
-        n = _points_needed(2.0 * math.sqrt(gap * gap + eps2) / sub_length, order, rho_limit)
+        n = _points_needed(2.0 * math.sqrt(gap * gap + eps2) / sub_length, rho_thresholds)
         partial = 0.0
         for g in range(n):
             u = u0 + (u1 - u0) * nodes[n - 1, g]
@@ -236,7 +239,7 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, et
 
 @njit(parallel=True, cache=True)
 def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches,
-                       eps2, tol2, nodes, weights, eta, max_depth):
+                       eps2, tol2, nodes, weights, rho_thresholds, eta, max_depth):
     """All segment pairs (k ≤ l), accumulated per item (see the module docstring).
 
     Parameters
@@ -246,6 +249,8 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
     lengths : (m,) float64, all > 0
     nodes, weights : (order, order) float64
         Gauss–Legendre rules of 1..order points (see ``_segment_pair``).
+    rho_thresholds : (order,) float64
+        See ``_points_needed``.
     segment_patch : (m,) int64, non-decreasing
     item_first, item_stop : (T,) int64
         Item t covers segments item_first[t] ≤ k < item_stop[t], all of one patch.
@@ -272,8 +277,8 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
         for k in range(item_first[item], item_stop[item]):
             patch_k = segment_patch[k]
             for l in range(k, m):
-                value, overlap, n = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes,
-                                                  weights, eta, max_depth, stack_lo, stack_hi, stack_depth)
+                value, overlap, n = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights,
+                                                  rho_thresholds, eta, max_depth, stack_lo, stack_hi, stack_depth)
                 patch_l = segment_patch[l]
                 if l != k and patch_l == patch_k:
                     value *= 2.0

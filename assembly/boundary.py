@@ -65,6 +65,16 @@ class EnergyMatrix:
         return int(self.Q.shape[0])
 
 
+def point_count_thresholds(order: int, eta: float) -> np.ndarray:
+    """(order,) float64: ρ_limit^(order/n) for n = 1..order, ρ_limit = 2η + sqrt(4η² + 1).
+
+    An accepted piece whose singularity has Bernstein parameter ρ ≥ entry n − 1 reaches, with n
+    Gauss points, the error bound ρ_limit^(−2·order) of ``order`` points at the acceptance limit.
+    """
+    rho_limit = 2.0 * eta + math.sqrt(4.0 * eta * eta + 1.0)
+    return rho_limit ** (order / np.arange(1, order + 1, dtype=np.float64))
+
+
 def absolute_eps(vertices: np.ndarray, eps_rel: float) -> tuple[float, float]:
     """(ε in length units, bounding-box diagonal) for ε given relative to the diagonal."""
     diagonal = bounding_box_diagonal(vertices)
@@ -121,12 +131,13 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     segment_patch = np.ascontiguousarray(edge_patch[keep][order_by_patch])
     item_first, item_stop, item_patch = work_items(segment_patch, n_patches)
     nodes, weights = gauss_legendre_table(order)
+    rho_thresholds = point_count_thresholds(order, ADAPTIVE_ETA)
     tol = COINCIDENCE_TOL_REL * diagonal
     clock.lap("preprocessing")
 
     neumann, shared, n_evaluations = _boundary_items_3d(
         starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches, eps_abs**2,
-        tol**2, nodes, weights, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
+        tol**2, nodes, weights, rho_thresholds, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
     )
     clock.lap("kernel")
 

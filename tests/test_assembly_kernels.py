@@ -18,6 +18,7 @@ from assembly import (
     winding_numbers,
 )
 from assembly._kernels_boundary import _line_integral, _segment_pair
+from assembly.boundary import point_count_thresholds
 from assembly._kernels_quadrature import _solid_angle_gradient
 from assembly.constants import ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH
 from assembly.quadrature_rules import gauss_legendre_table
@@ -51,7 +52,8 @@ def _pair(a, da, c, db, eps):
     nodes, weights = gauss_legendre_table(8)
     stack = np.empty(MAX_SUBDIVISION_DEPTH + 2)
     depth = np.empty(MAX_SUBDIVISION_DEPTH + 2, np.int64)
-    value, _, _ = _segment_pair(0, 1, starts, vectors, lengths, eps**2, 1e-20, np.asarray(nodes), np.asarray(weights),
+    thresholds = point_count_thresholds(8, ADAPTIVE_ETA)
+    value, _, _ = _segment_pair(0, 1, starts, vectors, lengths, eps**2, 1e-20, nodes, weights, thresholds,
                                 ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH, stack, stack.copy(), depth)
     return value
 
