@@ -7,6 +7,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 TESTS = os.path.dirname(os.path.abspath(__file__))
 
 CAMPAIGN = """
@@ -36,19 +38,34 @@ def _count(db):
         return 0
 
 
-def _start(campaign, db):
-    env = {**os.environ, "PYTHONPATH": TESTS + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    return subprocess.Popen([sys.executable, "-m", "qubo_bench", "run", str(campaign), "--db", str(db),
-                             "--workers", "1", "--quiet"],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+@pytest.fixture
+def start_campaign():
+    """Start ``qubo-bench run`` in its own process group; whatever is left is killed at teardown."""
+    started = []
+
+    def start(campaign, db):
+        env = {**os.environ, "PYTHONPATH": TESTS + os.pathsep + os.environ.get("PYTHONPATH", "")}
+        proc = subprocess.Popen([sys.executable, "-m", "qubo_bench", "run", str(campaign), "--db", str(db),
+                                 "--workers", "1", "--quiet"],
+                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+        started.append(proc)
+        return proc
+
+    yield start
+    for proc in started:  # a failed assertion must not leave a campaign (and its workers) running
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
 
 
-def test_sigkill_then_resume_gives_exact_rows(tmp_path):
+def test_sigkill_then_resume_gives_exact_rows(tmp_path, start_campaign):
     campaign = tmp_path / "killme.toml"
     campaign.write_text(CAMPAIGN)
     db = str(tmp_path / "results.sqlite")
     for kill_at in (6, 20):
-        proc = _start(campaign, db)
+        proc = start_campaign(campaign, db)
         deadline = time.monotonic() + 90
         while _count(db) < kill_at and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.01)
@@ -57,7 +74,7 @@ def test_sigkill_then_resume_gives_exact_rows(tmp_path):
         proc.wait()
         stored = _count(db)
         assert kill_at <= stored < TOTAL
-    proc = _start(campaign, db)
+    proc = start_campaign(campaign, db)
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr.decode()
     assert f"{TOTAL} runs ({stored} already in" in stderr.decode()
@@ -81,11 +98,11 @@ def _children(pid):
     return children
 
 
-def test_worker_exits_when_the_campaign_is_killed(tmp_path):
+def test_worker_exits_when_the_campaign_is_killed(tmp_path, start_campaign):
     campaign = tmp_path / "hang.toml"
     campaign.write_text(CAMPAIGN.replace("InstantSolver", "HangingSolver").replace("params = { delay = 0.04 }", "")
                         .replace("time_limit = 5", "time_limit = 60"))
-    proc = _start(campaign, tmp_path / "hang.sqlite")
+    proc = start_campaign(campaign, tmp_path / "hang.sqlite")
     deadline = time.monotonic() + 60
     workers = []
     while not workers and time.monotonic() < deadline:
