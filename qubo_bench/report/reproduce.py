@@ -189,8 +189,10 @@ def findings(results, sweep_rows) -> list:
     for (family, knob), points in by_point.items():
         shares = {v: sum(x) / len(x) for v, x in sorted(points.items())}
         lo, hi = min(shares), max(shares)
-        lines.append(f"- Sweep {family}.{knob}: the truth minimizes E in {shares[lo]:.0%} of instances at "
-                     f"{knob} = {lo:g} and {shares[hi]:.0%} at {hi:g}.")
+        least, most = min(shares.values()), max(shares.values())
+        spread = f"{least:.0%}" if least == most else f"{least:.0%} to {most:.0%}"
+        lines.append(f"- Sweep {family}.{knob} over {lo:g}–{hi:g}: the truth minimizes E in {spread} of the "
+                     f"instances ({shares[lo]:.0%} at {lo:g}, {shares[hi]:.0%} at {hi:g}).")
     return lines
 
 
