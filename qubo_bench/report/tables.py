@@ -287,9 +287,9 @@ def orienter_acceptance(rows) -> Table:
     seeds = sorted({r["seed"] for r in rows})
     return Table(
         name="orienters",
-        title=f"Orienters on every generated family (seeds {seeds[0]}–{seeds[-1]}): the Dirichlet energy with "
-              "an exact solver, the sign-aware energy (Dirichlet + ray visibility), and the baselines "
-              "trimesh, libigl and ray visibility.",
+        title=f"Orienters on every generated family (seeds {seeds[0]}–{seeds[-1]}), as issue 7 asks: the "
+              "Dirichlet energy with an exact solver, the sign-aware energies and the baselines ("
+              + ", ".join(dict.fromkeys(r["orienter"] for r in rows)) + ").",
         columns=ACCURACY_COLUMNS,
         rows=accuracy_table(rows),
     )
