@@ -228,3 +228,11 @@ def test_short_labels_keep_what_tells_configurations_apart():
     assert shown == {"neal[num_reads=20]": "neal", "neal[num_reads=20,num_sweeps=100]": "neal[num_sweeps=100]",
                      "exhaustive[num_threads=1]": "exhaustive"}
     assert short_labels(["a[x=1,y=2]", "a[x=1,y=3]"]) == {"a[x=1,y=2]": "a[y=2]", "a[x=1,y=3]": "a[y=3]"}
+
+
+def test_gap_distribution_is_the_empirical_distribution():
+    runs = [{"solver": "A", "gap": g} for g in (0.0, 0.1, 0.0, 2.0)] + [{"solver": "A", "gap": math.nan}]
+    runs += [{"solver": "B", "gap": 0.0}, {"solver": "B", "gap": 0.0}]
+    a, b = curves.gap_distribution(runs).series
+    assert list(a.x) == [0.0, 0.1, 2.0] and list(a.y) == [0.5, 0.75, 1.0]
+    assert list(b.x) == [0.0, 2.0] and list(b.y) == [1.0, 1.0]  # drawn out to the largest gap

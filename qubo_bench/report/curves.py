@@ -182,10 +182,16 @@ def gap_distribution(scored_runs) -> Curve:
         if gap is not None and not math.isnan(gap):
             per_solver[run["solver"]].append(gap)
     series = []
+    # Every distribution is drawn out to the largest gap of any solver, so that a solver whose runs
+    # all have gap 0 shows as a line at 1 rather than a single point.
+    right = max((max(g) for g in per_solver.values()), default=0.0) or 1.0
     for solver in sorted(per_solver):
         gaps = np.sort(per_solver[solver])
-        share = np.arange(1, gaps.size + 1) / gaps.size
-        series.append(Series(solver, np.r_[0.0, gaps], np.r_[np.mean(gaps <= 0), share]))
+        values = np.unique(gaps)
+        shares = np.searchsorted(gaps, values, side="right") / gaps.size
+        if values[-1] < right:
+            values, shares = np.r_[values, right], np.r_[shares, 1.0]
+        series.append(Series(solver, values, shares))
     return Curve(
         name="gap_distribution",
         title="Distribution of the optimality gap over runs",
