@@ -13,7 +13,7 @@ import numpy as np
 
 from assembly.winding import patch_winding_numbers
 
-__all__ = ["face_flips", "outward_sign", "outward_spins", "MAX_SIGN_SAMPLES", "SIDE_OFFSET"]
+__all__ = ["face_flips", "spins_of_flips", "outward_sign", "outward_spins", "MAX_SIGN_SAMPLES", "SIDE_OFFSET"]
 
 #: Faces sampled for the winding-number vote (evenly spread over the face list when there are more).
 MAX_SIGN_SAMPLES = 1024
@@ -46,6 +46,30 @@ def face_flips(patches, spins) -> np.ndarray:
     """
     spins = _spin_vector(spins, patches.n_patches)
     return np.logical_xor(patches.patch_flip, spins[patches.face_patch] == -1)
+
+
+def spins_of_flips(patches, flipped):
+    """The patch spins whose face flips (:func:`qubo_bench.orientation.face_flips`) are ``flipped``.
+
+    Parameters
+    ----------
+    patches : Patches
+    flipped : (F,) bool
+        Flips relative to the input faces.
+
+    Returns
+    -------
+    spins : (n,) int8
+        By majority of faces where a patch is not uniformly flipped.
+    exact : bool
+        True when ``face_flips(patches, spins)`` reproduces ``flipped`` on every face.
+    """
+    reverse = np.logical_xor(patches.patch_flip, np.asarray(flipped, bool))  # against oriented_faces
+    n = patches.n_patches
+    votes = np.bincount(patches.face_patch, weights=reverse.astype(float), minlength=n)
+    counts = np.bincount(patches.face_patch, minlength=n)
+    spins = np.where(2 * votes > counts, -1, 1).astype(np.int8)
+    return spins, bool(np.array_equal(face_flips(patches, spins), np.asarray(flipped, bool)))
 
 
 def _side_points(vertices: np.ndarray, faces: np.ndarray):

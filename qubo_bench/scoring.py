@@ -386,6 +386,9 @@ def instance_table(scored_runs, instances, optima) -> list:
 
     ``argmin_differs_from_truth`` is read from the run that attains the reference optimum (the
     proven one when there is one): None when the instance has no ground truth or no optimum.
+    When the instance records the energy of its truth (``meta["truth_energy"]``) and that energy
+    reaches E*, the truth is itself a minimizer and the answer is False, whichever of the tied
+    minimizers the run returned (closed patches, with zero rows of Q, always tie).
     """
     runs_by_key = {r["run_key"]: r for r in scored_runs}
     rows = []
@@ -395,6 +398,10 @@ def instance_table(scored_runs, instances, optima) -> list:
         if ref is not None and inst.get("has_truth"):
             differs = runs_by_key[ref.run_key].get("truth_mismatch")
             differs = None if differs is None else bool(differs)
+            truth_energy = (inst.get("meta") or {}).get("truth_energy")
+            if differs and truth_energy is not None and reached_reference(
+                    truth_energy, ref.energy, inst.get("energy_scale", 1.0)):
+                differs = False
         rows.append({
             "instance": inst.get("label", key),
             "instance_key": key,

@@ -66,6 +66,9 @@ def test_exhaustive_proves_the_truth_on_gaps(scored):
     assert all(ref.proven and ref.solver.startswith("exhaustive") for ref in optima.values())
     rows = scoring.instance_table(scored_runs, instances, optima)
     assert [r["argmin_differs_from_truth"] for r in rows] == [False, False]
+    # The store keeps E(truth), which equals the proven optimum on these instances.
+    for key, inst in instances.items():
+        assert inst["meta"]["truth_energy"] == pytest.approx(optima[key].energy, abs=1e-9)
 
 
 def test_orienters_are_scored_on_truth_and_energy(scored):

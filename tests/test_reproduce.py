@@ -11,7 +11,7 @@ import pytest
 from qubo_bench.cli import main
 from qubo_bench.energy import assemble_instance
 from qubo_bench.generators import generate
-from qubo_bench.orientation import face_flips
+from qubo_bench.orientation import face_flips, spins_of_flips
 from qubo_bench.report import paper_cases
 from qubo_bench.report.reproduce import explain, run_reproduce
 from solvers.problem import ising_energies
@@ -57,7 +57,7 @@ def test_table_energies_match_independent_brute_force(quick):
         every = np.array(list(itertools.product((-1, 1), repeat=n)))
         energies = ising_energies(model.problem.Q, every)
         assert float(row["energy_optimum"]) == pytest.approx(energies.min(), rel=1e-12)
-        truth, exact = paper_cases.spins_of_flips(model.patches, instance.truth_flipped)
+        truth, exact = spins_of_flips(model.patches, instance.truth_flipped)
         assert exact
         assert float(row["energy_truth"]) == pytest.approx(model.problem.energy(truth), rel=1e-12)
         tol = 1e-9 * np.abs(model.problem.Q).sum()
@@ -110,11 +110,11 @@ def test_spins_of_flips_inverts_face_flips():
     rng = np.random.default_rng(0)
     for _ in range(5):
         spins = rng.choice(np.array([-1, 1], np.int8), size=patches.n_patches)
-        back, exact = paper_cases.spins_of_flips(patches, face_flips(patches, spins))
+        back, exact = spins_of_flips(patches, face_flips(patches, spins))
         assert exact and np.array_equal(back, spins)
     mixed = face_flips(patches, np.ones(patches.n_patches, np.int8))
     mixed[0] = ~mixed[0]
-    assert not paper_cases.spins_of_flips(patches, mixed)[1]
+    assert not spins_of_flips(patches, mixed)[1]
 
 
 def test_cli_reproduce(tmp_path, capsys):

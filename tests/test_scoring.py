@@ -159,3 +159,17 @@ def test_per_read_statistics_for_samplers():
     # A read costs 2.0 / 4 = 0.5 s.
     assert neal["tts99_reads"] == pytest.approx(0.5 * math.log(0.01) / math.log(0.75))
     assert math.isnan(pairs["exhaustive"]["tts99_reads"])
+
+
+def test_a_truth_that_ties_with_the_optimum_is_not_a_mismatch():
+    # The run attaining E* returned a tied minimizer other than the truth (e.g. a closed patch,
+    # whose zero row of Q lets it point either way): the truth is still a minimizer.
+    def instances(truth_energy):
+        return {"a": {"label": "a", "energy_scale": 10.0, "family": "fam", "n": 3, "has_truth": True,
+                      "meta": {"truth_energy": truth_energy}}}
+
+    runs = [_run("e", "exhaustive", -3.0, proven=True, accuracy=0.7, accuracy_up_to_flip=0.7, truth_mismatch=True)]
+    for truth_energy, expected in ((-3.0, False), (-3.0 + 1e-13, False), (-2.0, True), (None, True)):
+        scored, optima = scoring.score_runs(runs, instances(truth_energy))
+        (row,) = scoring.instance_table(scored, instances(truth_energy), optima)
+        assert row["argmin_differs_from_truth"] is expected, truth_energy

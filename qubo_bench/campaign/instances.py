@@ -145,6 +145,16 @@ def _assemble(instance, assembly: dict):
     return model.problem, model.patches, info
 
 
+def _truth_energy(instance, patches, problem):
+    """E(truth spins), or None without ground truth or where the truth splits a patch."""
+    if instance.truth_flipped is None:
+        return None
+    from qubo_bench.orientation import spins_of_flips
+
+    spins, exact = spins_of_flips(patches, instance.truth_flipped)
+    return problem.energy(spins) if exact else None
+
+
 def prepare_instance(spec: InstanceSpec, assembly: dict) -> PreparedInstance:
     """Build one instance: generate or load it, assemble its energy, and hash its content.
 
@@ -191,7 +201,7 @@ def _prepare(spec: InstanceSpec, assembly: dict) -> PreparedInstance:
             kwargs = {"weld": options["weld"]} if options.get("weld") is not None else {}
             instance = load_geometry(options["path"], **kwargs)
         problem, patches, assembly_info = _assemble(instance, assembly)
-        meta = {**instance.meta, "assembly": assembly_info}
+        meta = {**instance.meta, "assembly": assembly_info, "truth_energy": _truth_energy(instance, patches, problem)}
     return PreparedInstance(
         key=_instance_key(problem, instance),
         spec=spec,

@@ -19,12 +19,12 @@ import numpy as np
 from qubo_bench import scoring
 from qubo_bench.energy import assemble_instance
 from qubo_bench.generators import generate
-from qubo_bench.orientation import face_flips, outward_spins
+from qubo_bench.orientation import face_flips, outward_spins, spins_of_flips
 from solvers.harness import run as run_solver
 from solvers.registry import make_solver
 from solvers.problem import IsingProblem
 
-__all__ = ["Case", "CaseResult", "CASES", "QUICK_CASES", "EPS_VALUES", "analyse_case", "spins_of_flips",
+__all__ = ["Case", "CaseResult", "CASES", "QUICK_CASES", "EPS_VALUES", "analyse_case",
            "brute_force", "exact_solver",
            "illustrative_instance", "truth_standing"]
 
@@ -117,30 +117,6 @@ def brute_force(problem: IsingProblem, solver=None):
     if result.status != "ok" or not result.proven_optimal:
         raise RuntimeError(f"exhaustive search did not finish (status {result.status})")
     return result.spins, float(result.energy), int(result.info.get("degeneracy") or 0)
-
-
-def spins_of_flips(patches, flipped):
-    """The patch spins whose face flips (:func:`qubo_bench.orientation.face_flips`) are ``flipped``.
-
-    Parameters
-    ----------
-    patches : Patches
-    flipped : (F,) bool
-        Flips relative to the input faces.
-
-    Returns
-    -------
-    spins : (n,) int8
-        By majority of faces where a patch is not uniformly flipped.
-    exact : bool
-        True when ``face_flips(patches, spins)`` reproduces ``flipped`` on every face.
-    """
-    reverse = np.logical_xor(patches.patch_flip, np.asarray(flipped, bool))  # against oriented_faces
-    n = patches.n_patches
-    votes = np.bincount(patches.face_patch, weights=reverse.astype(float), minlength=n)
-    counts = np.bincount(patches.face_patch, minlength=n)
-    spins = np.where(2 * votes > counts, -1, 1).astype(np.int8)
-    return spins, bool(np.array_equal(face_flips(patches, spins), np.asarray(flipped, bool)))
 
 
 @dataclass

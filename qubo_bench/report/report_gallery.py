@@ -13,7 +13,7 @@ import numpy as np
 from qubo_bench.campaign.store import decode_spins
 from qubo_bench.orientation import face_flips, outward_spins
 from qubo_bench.report.gallery import Orientation, write_gallery
-from qubo_bench.report.paper_cases import spins_of_flips
+from qubo_bench.orientation import spins_of_flips
 from qubo_bench.report.rebuild import rebuild_instance
 from qubo_bench.report.writers import short_labels
 from qubo_bench.scoring import differs_beyond_global_flip

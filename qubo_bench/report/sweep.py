@@ -16,7 +16,8 @@ from qubo_bench.energy import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.orientation import face_flips, outward_spins
 from qubo_bench.report.curves_data import Curve, Series
-from qubo_bench.report.paper_cases import brute_force, exact_solver, spins_of_flips, truth_standing
+from qubo_bench.orientation import spins_of_flips
+from qubo_bench.report.paper_cases import brute_force, exact_solver, truth_standing
 from qubo_bench.report.writers import Column, Table
 
 __all__ = ["Sweep", "SWEEPS", "QUICK_SWEEPS", "run_sweep", "sweep_table", "sweep_curve", "wilson_interval"]
