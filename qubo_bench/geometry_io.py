@@ -155,10 +155,27 @@ def _read_obj(path: str) -> Instance:
     A file with ``l`` (line) records and no faces, all of whose vertices have z = 0, is read as 2D
     polylines, as :func:`write_geometry` writes them.
     """
+    vertices, polygons, lines = read_obj_records(path)
+    if lines and not polygons:
+        if np.any(vertices[:, 2] != 0):
+            raise InputError("OBJ polylines must lie in the plane z = 0 (3D curves are not supported)")
+        segments = [(a, b) for line in lines for a, b in zip(line[:-1], line[1:])]
+        return Instance(vertices[:, :2], np.array(segments, np.int64).reshape(-1, 2))
+    return _instance_from_polygons(vertices, polygons)
+
+
+def read_obj_records(path: str):
+    """Vertices, ``f`` polygons and ``l`` polylines of an OBJ file, 0-based, in file order.
+
+    Returns
+    -------
+    vertices : (V, 3) float64
+    polygons, lines : lists of lists of int
+    """
     vertices, polygons, lines = [], [], []
     with open(path, encoding="utf-8", errors="strict") as handle:
         for number, line in enumerate(handle, 1):
-            parts = line.split()
+            parts = line.split("#", 1)[0].split()
             if not parts:
                 continue
             if parts[0] == "v":
@@ -170,17 +187,11 @@ def _read_obj(path: str) -> Instance:
                 # OBJ is 1-based; negative indices count back from the latest vertex.
                 record = [i - 1 if i > 0 else len(vertices) + i for i in indices]
                 (polygons if parts[0] == "f" else lines).append(record)
-    vertices = np.array(vertices, np.float64).reshape(-1, 3)
-    if lines and not polygons:
-        if np.any(vertices[:, 2] != 0):
-            raise InputError("OBJ polylines must lie in the plane z = 0 (3D curves are not supported)")
-        segments = [(a, b) for line in lines for a, b in zip(line[:-1], line[1:])]
-        return Instance(vertices[:, :2], np.array(segments, np.int64).reshape(-1, 2))
-    return _instance_from_polygons(vertices, polygons)
+    return np.array(vertices, np.float64).reshape(-1, 3), polygons, lines
 
 
-def _read_off(path: str):
-    """Vertices and polygons of an ASCII OFF file."""
+def read_off_polygons(path: str):
+    """Vertices (V, 3) float64 and polygons (list of lists of int) of an ASCII OFF file."""
     with open(path, encoding="utf-8", errors="strict") as handle:
         tokens_per_line = [line.split("#")[0].split() for line in handle]
     lines = [t for t in tokens_per_line if t]
@@ -209,7 +220,7 @@ _PLY_TYPES = {
 }  # fmt: skip
 
 
-def _read_ply(path: str):
+def read_ply_polygons(path: str):
     """Vertices and polygons of an ASCII or binary PLY file, polygons as they are in the file.
 
     Returns
@@ -223,7 +234,7 @@ def _read_ply(path: str):
     if not data.startswith(b"ply") or marker < 0:
         raise InputError("not a PLY file (missing ply header)")
     body_start = data.index(b"\n", marker) + 1
-    encoding, elements = _ply_header(data[:body_start].decode("ascii").splitlines())
+    encoding, elements = ply_header(data[:body_start].decode("ascii").splitlines())
     body = data[body_start:]
     if encoding == "ascii":
         reader = _PlyText(body.split())
@@ -250,7 +261,7 @@ def _read_ply(path: str):
     return vertices, [] if polygons is None else polygons
 
 
-def _ply_header(lines: list):
+def ply_header(lines: list):
     """(encoding, [(element name, count, [(property, type, list count type or None)])])."""
     encoding, elements = None, []
     for line in lines[1:]:
@@ -340,7 +351,7 @@ class _PlyBinary:
         return values
 
 
-_POLYGON_READERS = {"off": _read_off, "ply": _read_ply}
+_POLYGON_READERS = {"off": read_off_polygons, "ply": read_ply_polygons}
 
 
 def _read_trimesh(path: str) -> Instance:
@@ -534,8 +545,14 @@ def _polygons(faces: np.ndarray, flipped: np.ndarray, source: np.ndarray | None)
             polygons.extend(f[::-1] if fl else f for f, fl in zip(fan[start:end].tolist(), fan_flip[start:end].tolist()))
             continue
         polygon = [int(fan[start, 0]), int(fan[start, 1])] + fan[start:end, 2].tolist()
-        polygons.append(polygon[::-1] if fan_flip[start] else polygon)
+        polygons.append(reversed_polygon(polygon) if fan_flip[start] else polygon)
     return polygons
+
+
+def reversed_polygon(corners: list) -> list:
+    """The polygon with its orientation reversed and its first corner kept, so that the fan
+    triangulation from that corner keeps its diagonals (each triangle is simply reversed)."""
+    return corners[:1] + corners[:0:-1]
 
 
 def _obj_text(vertices: np.ndarray, polygons) -> str:

@@ -57,14 +57,20 @@ def test_polygon_round_trip_keeps_polygons_vertices_and_fixes_faces(tmp_path, su
     np.testing.assert_array_equal(written.vertices, given.vertices)  # exactly, in order
     assert written.n_faces == given.n_faces
     np.testing.assert_array_equal(written.face_source, given.face_source)  # the same 6 quads
-    truth = load_geometry(_truth_file(tmp_path, suffix))
-    assert not face_flips_between(truth.faces, written.faces).any()
+    assert not face_flips_between(np.array(CUBE_QUADS), np.array(file_polygons(out))).any()
+    # each quad keeps its diagonal: the same triangles, as vertex sets
+    def triangles(instance):
+        return sorted(map(tuple, np.sort(instance.faces, axis=1).tolist()))
+
+    assert triangles(written) == triangles(given)
 
 
-def _truth_file(tmp_path, suffix):
-    path = tmp_path / f"truth{suffix}"
-    write_text_mesh(path, CUBE_VERTICES, CUBE_QUADS)
-    return path
+def file_polygons(path):
+    """The polygons of an OBJ, OFF or PLY file, as written."""
+    from qubo_bench.geometry_io import read_obj_records, read_off_polygons, read_ply_polygons
+
+    reader = {".obj": lambda p: read_obj_records(p)[:2], ".off": read_off_polygons, ".ply": read_ply_polygons}
+    return [list(p) for p in reader[path.suffix](str(path))[1]]
 
 
 def test_stl_round_trip(tmp_path):

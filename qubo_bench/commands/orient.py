@@ -83,8 +83,31 @@ def _welded_for_orienting(instance, weld):
     return Instance(welded.vertices, welded.faces[kept], meta=dict(instance.meta)), kept
 
 
+def _write(source, output, instance, flipped, say) -> str:
+    """Write the oriented geometry; edit the source in place where its format allows.
+
+    Returns
+    -------
+    str
+        How it was written, for the summary.
+    """
+    from qubo_bench.geometry_io import write_geometry
+    from qubo_bench.mesh_rewrite import CannotRewrite, can_rewrite, rewrite_oriented
+
+    if can_rewrite(source, output, instance):
+        try:
+            done = rewrite_oriented(source, output, instance, flipped)
+        except CannotRewrite as exc:
+            say(f"note: cannot edit {source} in place ({exc}); writing vertices and polygons only")
+        else:
+            return (f"{source} with {done['polygons_flipped']} polygons reversed, everything else kept "
+                    f"({done['normals_negated']} normals negated)")
+    write_geometry(instance, output, faces_flipped=flipped)
+    return "vertices and polygons only (attributes are kept when OUT has IN's mesh format)"
+
+
 def run(args) -> int:
-    from qubo_bench.geometry_io import WRITE_FORMATS, load_geometry, write_geometry
+    from qubo_bench.geometry_io import WRITE_FORMATS, load_geometry
 
     def say(text):
         if not args.quiet:
@@ -122,7 +145,7 @@ def run(args) -> int:
     flipped[kept] = oriented
 
     start = time.perf_counter()
-    write_geometry(instance, args.output, faces_flipped=flipped)
+    written = _write(args.input, args.output, instance, flipped, say)
     write_time = time.perf_counter() - start
 
     stages = {"read": read_time, **info["stage_times"], "write": write_time}
@@ -138,5 +161,6 @@ def run(args) -> int:
         say(f"energy: {info['energy']:.10g} ({proof}, solver {info.get('solver')}, status {info.get('status')})")
     if "global_sign" in info:
         say(f"global sign: {info['global_sign']}")
+    say(f"output: {written}")
     say("time: " + ", ".join(f"{name} {seconds:.3f}s" for name, seconds in stages.items()))
     return 0
