@@ -293,6 +293,15 @@ def _edit_ply_binary(body: bytes, endian: str, elements, flips, normal_flips):
 
 def _edit_ply_list_records(body: bytes, at: int, endian: str, count: int, properties, flips):
     """Copy ``count`` binary records that hold lists, reversing vertex lists where ``flips``."""
+    uniform = _uniform_list_records(body, at, endian, count, properties)
+    if uniform is not None:
+        table = uniform.copy()
+        if flips is not None:
+            for prop, _, size in properties:
+                if size is not None and prop in ("vertex_indices", "vertex_index"):
+                    items = table[prop]
+                    items[flips] = items[flips][:, np.r_[0, items.shape[1] - 1 : 0 : -1]]
+        return table.tobytes(), at + table.nbytes
     out = bytearray()
     for record in range(count):
         for prop, kind, size in properties:
@@ -312,6 +321,31 @@ def _edit_ply_list_records(body: bytes, at: int, endian: str, count: int, proper
     if at > len(body):
         raise CannotRewrite("truncated PLY file")
     return bytes(out), at
+
+
+def _uniform_list_records(body: bytes, at: int, endian: str, count: int, properties):
+    """The records as one structured array when every list has the length of the first record's
+    (all triangles, all quads), else None. List lengths are fields ``<name>#n``."""
+    fields, offset, lengths = [], at, []
+    for prop, kind, size in properties:
+        if size is None:
+            fields.append((prop, endian + kind))
+            offset += np.dtype(kind).itemsize
+            continue
+        if offset + np.dtype(size).itemsize > len(body) or count == 0:
+            return None
+        n = int(np.frombuffer(body, endian + size, 1, offset)[0])
+        lengths.append(n)
+        fields += [(prop + "#n", endian + size), (prop, endian + kind, (n,))]
+        offset += np.dtype(size).itemsize + n * np.dtype(kind).itemsize
+    dtype = np.dtype(fields)
+    if min(lengths) == 0 or at + count * dtype.itemsize > len(body):
+        return None
+    table = np.frombuffer(body, dtype, count, at)
+    for prop, _, size in properties:
+        if size is not None and np.any(table[prop + "#n"] != table[prop].shape[1]):
+            return None
+    return table
 
 
 # --- STL -----------------------------------------------------------------------------------

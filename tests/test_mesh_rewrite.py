@@ -156,6 +156,21 @@ def test_ply_binary_reverses_lists_in_place(tmp_path, endian):
     assert info["normals_negated"] == 2
 
 
+def test_ply_binary_with_mixed_polygon_sizes(tmp_path):
+    polygons = [[0, 3, 2], [0, 2, 1]] + GIVEN[1:]  # the bottom quad as two triangles
+    flips = np.array([True, True, False, True, False, False, True])
+    vertex = np.array(CORNERS, "<f4").tobytes()
+    faces = b"".join(struct.pack(f"<B{len(p)}iB", len(p), *p, k) for k, p in enumerate(polygons))
+    header = ("ply\nformat binary_little_endian 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 7\nproperty list uchar int vertex_indices\nproperty uchar quality\n"
+              "end_header\n").encode()
+    out, info = rewrite(tmp_path, "mixed.ply", header + vertex + faces, flips)
+    expected = [p[:1] + p[:0:-1] if f else p for p, f in zip(polygons, flips)]
+    assert out.read_bytes() == header + vertex + b"".join(
+        struct.pack(f"<B{len(p)}iB", len(p), *p, k) for k, p in enumerate(expected))
+    assert info == {"polygons_flipped": 4, "normals_negated": 0}
+
+
 def cube_triangles():
     """The given quads fan-triangulated: (12, 3) corner indices, and the quad of each."""
     triangles = [[q[0], q[i], q[i + 1]] for q in GIVEN for i in (1, 2)]
