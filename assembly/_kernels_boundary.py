@@ -16,7 +16,7 @@ from numba import njit, prange
 from assembly.constants import PARALLEL_SINE
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _line_integral(px, py, pz, cx, cy, cz, dx, dy, dz, length, eps2):
     """∫₀¹ dv / sqrt(|p − c − v·d|² + ε²): the softened inner integral over one segment.
 
@@ -48,7 +48,7 @@ def _line_integral(px, py, pz, cx, cy, cz, dx, dy, dz, length, eps2):
     return (math.asinh(s1 / h) + math.asinh(-s0 / h)) / length
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _point_segment_distance(px, py, pz, cx, cy, cz, dx, dy, dz, l2):
     qx = px - cx
     qy = py - cy
@@ -61,13 +61,13 @@ def _point_segment_distance(px, py, pz, cx, cy, cz, dx, dy, dz, l2):
     return math.sqrt(rx * rx + ry * ry + rz * rz)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _softened_antiderivative(x, e2):
     """G(x) = x·asinh(x/e) − sqrt(x² + e²), with G'' = 1/sqrt(x² + e²)."""
     return x * math.asinh(x / math.sqrt(e2)) - math.sqrt(x * x + e2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _parallel_pair(a, da, la, c, db, eps2, tol2):
     """Closed form of the softened Neumann integral of two parallel segments.
 
@@ -110,7 +110,7 @@ def _parallel_pair(a, da, la, c, db, eps2, tol2):
     return direction * value, direction * shared
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _points_needed(delta, rho_thresholds):
     """Fewest Gauss points whose error bound ρ^(−2n) matches ``order`` points at the limit ρ.
 
@@ -126,7 +126,7 @@ def _points_needed(delta, rho_thresholds):
     return order
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, rho_thresholds, eta,
                   max_depth, stack_lo, stack_hi, stack_depth):
     """Softened Neumann integral ∫∫ dl·dl′/sqrt(r² + ε²) of segments k and l (MATH.md §3, §5).
@@ -237,10 +237,10 @@ def _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights, rh
     return dot * total, 0.0, n_evaluations
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, error_model="numpy")
 def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches,
-                       eps2, tol2, nodes, weights, rho_thresholds, eta, max_depth):
-    """All segment pairs (k ≤ l), accumulated per item (see the module docstring).
+                       eps2, tol2, nodes, weights, rho_thresholds, eta, max_depth, segment_chunk, chunk_stop, far):
+    """All segment pairs (k ≤ l) outside far chunk pairs, accumulated per item (see the module docstring).
 
     Parameters
     ----------
@@ -254,6 +254,11 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
     segment_patch : (m,) int64, non-decreasing
     item_first, item_stop : (T,) int64
         Item t covers segments item_first[t] ≤ k < item_stop[t], all of one patch.
+    segment_chunk : (m,) int64, non-decreasing
+    chunk_stop : (c,) int64
+        One past the last segment of each chunk.
+    far : (c, c) uint8
+        Chunk pairs left to ``_far_chunk_pairs_3d`` (skipped here).
 
     Returns
     -------
@@ -276,7 +281,13 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
         count = 0
         for k in range(item_first[item], item_stop[item]):
             patch_k = segment_patch[k]
-            for l in range(k, m):
+            chunk_k = segment_chunk[k]
+            l = k
+            while l < m:
+                chunk_l = segment_chunk[l]
+                if far[chunk_k, chunk_l]:
+                    l = chunk_stop[chunk_l]
+                    continue
                 value, overlap, n = _segment_pair(k, l, starts, vectors, lengths, eps2, tol2, nodes, weights,
                                                   rho_thresholds, eta, max_depth, stack_lo, stack_hi, stack_depth)
                 patch_l = segment_patch[l]
@@ -286,8 +297,66 @@ def _boundary_items_3d(starts, vectors, lengths, segment_patch, item_first, item
                 neumann[item, patch_l] += value
                 shared[item, patch_l] += overlap
                 count += n
+                l += 1
         n_evaluations[item] = count
     return neumann, shared, n_evaluations
+
+
+# Reassociation lets LLVM vectorize the sums; the numpy error model drops the zero-division
+# branch (far pairs have distance > 0). Each pair is summed by one thread, in a fixed order.
+_VECTORIZED = {"fastmath": {"reassoc", "nsz", "contract"}, "error_model": "numpy", "cache": True}
+
+
+@njit(**_VECTORIZED)
+def _tensor_block(ax, ay, az, au, av, aw, bx, by, bz, bu, bv, bw, eps2):
+    """Σ_a Σ_b (t_a·t_b) / sqrt(|x_a − x_b|² + ε²) over two point sets (x, t: (N,) per coordinate)."""
+    total = 0.0
+    for a in range(ax.shape[0]):
+        xa = ax[a]
+        ya = ay[a]
+        za = az[a]
+        ua = au[a]
+        va = av[a]
+        wa = aw[a]
+        partial = 0.0
+        for b in range(bx.shape[0]):
+            dx = xa - bx[b]
+            dy = ya - by[b]
+            dz = za - bz[b]
+            partial += (ua * bu[b] + va * bv[b] + wa * bw[b]) / math.sqrt(dx * dx + dy * dy + dz * dz + eps2)
+        total += partial
+    return total
+
+
+@njit(parallel=True, **_VECTORIZED)
+def _far_chunk_pairs_3d(px, py, pz, tx, ty, tz, level_offset, chunk_start, chunk_stop, pair_first, pair_second,
+                        pair_points, eps2):
+    """Softened Neumann sums of far chunk pairs, each a tensor Gauss rule of ``pair_points`` per segment.
+
+    Parameters
+    ----------
+    px, py, pz, tx, ty, tz : (N,) float64
+        Gauss points and w·dl of all segments at each point count (``_far_blocks.FarBlocks``).
+    level_offset : (order,) int64
+    chunk_start, chunk_stop : (c,) int64
+    pair_first, pair_second, pair_points : (P,) int64
+
+    Returns
+    -------
+    (P,) float64
+        Σ over segment pairs of ∫∫ dl·dl′ / sqrt(r² + ε²) (without the 1/4π).
+    """
+    out = np.zeros(pair_first.shape[0])
+    for p in prange(pair_first.shape[0]):
+        n = pair_points[p]
+        offset = level_offset[n - 1]
+        a0 = offset + chunk_start[pair_first[p]] * n
+        a1 = offset + chunk_stop[pair_first[p]] * n
+        b0 = offset + chunk_start[pair_second[p]] * n
+        b1 = offset + chunk_stop[pair_second[p]] * n
+        out[p] = _tensor_block(px[a0:a1], py[a0:a1], pz[a0:a1], tx[a0:a1], ty[a0:a1], tz[a0:a1],
+                               px[b0:b1], py[b0:b1], pz[b0:b1], tx[b0:b1], ty[b0:b1], tz[b0:b1], eps2)
+    return out
 
 
 @njit(parallel=True, cache=True)

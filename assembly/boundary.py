@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from assembly import _validate
-from assembly._kernels_boundary import _boundary_items_3d, _endpoint_items_2d
+from assembly import _far_blocks
+from assembly._kernels_boundary import _boundary_items_3d, _endpoint_items_2d, _far_chunk_pairs_3d
 from assembly._work import (
     Stopwatch,
     bounding_box_diagonal,
@@ -84,7 +85,7 @@ def absolute_eps(vertices: np.ndarray, eps_rel: float) -> tuple[float, float]:
 
 
 def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, eps=DEFAULT_EPS_REL,
-                       order=DEFAULT_BOUNDARY_ORDER) -> EnergyMatrix:
+                       order=DEFAULT_BOUNDARY_ORDER, far_blocks=True) -> EnergyMatrix:
     """Q and Λ of 3D patches from their directed boundary edges.
 
     Parameters
@@ -103,6 +104,10 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
         Gauss–Legendre points on an outer sub-interval at the subdivision limit
         (``BOUNDARY_ORDER_RANGE``); farther sub-intervals take fewer points for the same error
         bound, ~4.2^(−2·order): about 1e-10 per segment pair for the default 8.
+    far_blocks : bool
+        Evaluate well-separated chunks of segments as dense, vectorized tensor-Gauss blocks with
+        the same error bound (``assembly._far_blocks``); False runs every pair through the
+        per-pair kernel (for comparison).
 
     Returns
     -------
@@ -133,15 +138,25 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     nodes, weights = gauss_legendre_table(order)
     rho_thresholds = point_count_thresholds(order, ADAPTIVE_ETA)
     tol = COINCIDENCE_TOL_REL * diagonal
+    blocks = _far_blocks.FarBlocks(starts, vectors, lengths, segment_patch, eps_abs, nodes, weights, rho_thresholds,
+                                   ADAPTIVE_ETA, chunk=_far_blocks.FAR_CHUNK if far_blocks else None)
     clock.lap("preprocessing")
 
     neumann, shared, n_evaluations = _boundary_items_3d(
         starts, vectors, lengths, segment_patch, item_first, item_stop, n_patches, eps_abs**2,
         tol**2, nodes, weights, rho_thresholds, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH,
+        blocks.segment_chunk, blocks.chunk_stop, blocks.far,
     )
+    far_values = np.zeros(0)
+    if blocks.n_pairs:
+        far_values = _far_chunk_pairs_3d(blocks.px, blocks.py, blocks.pz, blocks.tx, blocks.ty, blocks.tz,
+                                         blocks.level_offset, blocks.chunk_start, blocks.chunk_stop,
+                                         blocks.pair_first, blocks.pair_second, blocks.pair_points, eps_abs**2)
     clock.lap("kernel")
 
-    Q = reduce_upper(neumann, item_patch, n_patches) / (4.0 * math.pi)
+    neumann_patches = reduce_upper(neumann, item_patch, n_patches)
+    blocks.add_to(neumann_patches, far_values)
+    Q = neumann_patches / (4.0 * math.pi)
     Lambda = reduce_upper(shared, item_patch, n_patches) / (2.0 * math.pi)
     _validate.finite_matrix(Q, "boundary-method Q")
     clock.lap("postprocessing")
@@ -151,7 +166,9 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
         "n_pieces": m,
         "n_skipped_zero_length": int(np.count_nonzero(~keep)),
         "n_pairs": m * (m + 1) // 2,
-        "n_evaluations": int(n_evaluations.sum()),
+        "n_evaluations": int(n_evaluations.sum()) + blocks.n_segment_pairs,
+        "n_far_chunk_pairs": blocks.n_pairs,
+        "n_far_segment_pairs": blocks.n_segment_pairs,
         "gauss_points": order,
         "diagonal": diagonal,
     }

@@ -218,6 +218,9 @@ def main(argv=None):
     parser.add_argument("--large", action="store_true",
                         help="also compare on the separated instance at icosphere level 6 (~44 000 faces; quadrature "
                         "timed at degrees 1 and 2 only, its matched time extrapolated)")
+    parser.add_argument("--huge", action="store_true",
+                        help="also compare on the separated instance at icosphere level 7 (~175 000 faces; quadrature "
+                        "timed at degrees 1 and 2 only, its matched time extrapolated; about 30 minutes)")
     parser.add_argument("--json", default=None, help="write the results to this JSON file")
     args = parser.parse_args(argv)
     repeats = args.repeats or (3 if args.quick else 5)
@@ -233,6 +236,9 @@ def main(argv=None):
     ]
     if args.large:
         results["comparison"].append(compare_methods("separated-large", voronoi_sphere(6, gap=0.12), repeats, 0,
+                                                     degrees=(1, 2, 4, 6, 8, 10), timed_degrees=(1, 2)))
+    if args.huge:
+        results["comparison"].append(compare_methods("separated-huge", voronoi_sphere(7, gap=0.12), repeats, 0,
                                                      degrees=(1, 2, 4, 6, 8, 10), timed_degrees=(1, 2)))
     results["throughput"] = throughput(voronoi_sphere(5, gap=0.12), repeats)
     results["scaling"] = scaling((3, 4, 5) if args.quick else (3, 4, 5, 6), repeats)

@@ -17,7 +17,8 @@ from assembly import (
     triangle_rule,
     winding_numbers,
 )
-from assembly._kernels_boundary import _line_integral, _segment_pair
+from assembly import _far_blocks
+from assembly._kernels_boundary import _line_integral, _segment_pair, _tensor_block
 from assembly.boundary import point_count_thresholds
 from assembly._kernels_quadrature import _solid_angle_gradient
 from assembly.constants import ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH
@@ -95,6 +96,41 @@ def test_boundary_matrix_3d_matches_naive_on_touching_random_loops():
     np.testing.assert_allclose(result.Q, Q, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(result.Lambda, Lambda, rtol=1e-12, atol=1e-15)
     assert result.Lambda[0, 3] < 0
+
+
+def test_far_chunk_pairs_match_naive(monkeypatch):
+    monkeypatch.setattr(_far_blocks, "FAR_CHUNK", 2)  # small chunks: many far pairs on a small case
+    rng = np.random.default_rng(11)
+    vertices, _, _, edges, edge_patch = random_fan_patches(rng, n_patches=3, spacing=1.6, rim_points=(8, 8))
+    result = boundary_matrix_3d(vertices, edges, edge_patch, 3, eps=1e-3)
+    assert result.info["n_far_chunk_pairs"] > 0 and result.info["n_far_segment_pairs"] > 100
+    Q, Lambda = naive.boundary_matrix_3d(vertices, edges, edge_patch, 3, result.eps_abs)
+    np.testing.assert_allclose(result.Q, Q, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(result.Lambda, Lambda, atol=1e-15)
+
+
+def test_far_chunk_pairs_agree_with_the_per_pair_kernel():
+    rng = np.random.default_rng(12)
+    vertices, _, _, edges, edge_patch = random_fan_patches(rng, n_patches=5, spacing=1.3, rim_points=(40, 60))
+    for eps in (1e-9, 1e-3):
+        blocked = boundary_matrix_3d(vertices, edges, edge_patch, 5, eps=eps)
+        per_pair = boundary_matrix_3d(vertices, edges, edge_patch, 5, eps=eps, far_blocks=False)
+        assert blocked.info["n_far_segment_pairs"] > blocked.info["n_pairs"] / 2
+        assert per_pair.info["n_far_segment_pairs"] == 0
+        np.testing.assert_allclose(blocked.Q, per_pair.Q, rtol=1e-10, atol=1e-12 * np.abs(per_pair.Q).max())
+        np.testing.assert_array_equal(blocked.Lambda, per_pair.Lambda)
+        np.testing.assert_array_equal(blocked.Q, blocked.Q.T)
+
+
+def test_tensor_block_is_the_double_sum():
+    rng = np.random.default_rng(13)
+    a_points, a_tangents = rng.normal(size=(37, 3)), rng.normal(size=(37, 3))
+    b_points, b_tangents = rng.normal(size=(29, 3)) + 5.0, rng.normal(size=(29, 3))
+    eps2 = 1e-4
+    distances = np.sqrt(((a_points[:, None] - b_points[None]) ** 2).sum(axis=2) + eps2)
+    expected = ((a_tangents @ b_tangents.T) / distances).sum()
+    value = _tensor_block(*a_points.T.copy(), *a_tangents.T.copy(), *b_points.T.copy(), *b_tangents.T.copy(), eps2)
+    assert value == pytest.approx(expected, rel=1e-13)
 
 
 def test_boundary_matrix_2d_matches_naive():
