@@ -100,6 +100,7 @@ def test_boundary_matrix_3d_matches_naive_on_touching_random_loops():
 
 def test_far_chunk_pairs_match_naive(monkeypatch):
     monkeypatch.setattr(_far_blocks, "FAR_CHUNK", 2)  # small chunks: many far pairs on a small case
+    monkeypatch.setattr(_far_blocks, "FAR_MIN_SEGMENTS", 1)
     rng = np.random.default_rng(11)
     vertices, _, _, edges, edge_patch = random_fan_patches(rng, n_patches=3, spacing=1.6, rim_points=(8, 8))
     result = boundary_matrix_3d(vertices, edges, edge_patch, 3, eps=1e-3)
@@ -120,6 +121,33 @@ def test_far_chunk_pairs_agree_with_the_per_pair_kernel():
         np.testing.assert_allclose(blocked.Q, per_pair.Q, rtol=1e-10, atol=1e-12 * np.abs(per_pair.Q).max())
         np.testing.assert_array_equal(blocked.Lambda, per_pair.Lambda)
         np.testing.assert_array_equal(blocked.Q, blocked.Q.T)
+
+
+@pytest.mark.parametrize("max_chunks", [3, 2048])
+def test_far_chunks_stay_few_and_skip_tiny_loops(monkeypatch, max_chunks):
+    monkeypatch.setattr(_far_blocks, "MAX_CHUNKS", max_chunks)
+    rng = np.random.default_rng(14)
+    vertices, _, _, edges, edge_patch = random_fan_patches(rng, n_patches=4, spacing=1.3, rim_points=(40, 60))
+    # plus 30 far-off triangles, one patch each: loops too small to take part
+    triangles = rng.normal(size=(30, 3, 3)) * 0.05 + np.array([0.0, 8.0, 0.0]) + rng.normal(size=(30, 1, 3)) * 3
+    first = len(vertices)
+    vertices = np.vstack([vertices, triangles.reshape(-1, 3)])
+    loops = first + np.arange(90).reshape(30, 3)
+    edges = np.vstack([edges, np.stack([loops, np.roll(loops, -1, axis=1)], axis=2).reshape(-1, 2)])
+    edge_patch = np.concatenate([edge_patch, np.repeat(np.arange(4, 34), 3)])
+    blocked = boundary_matrix_3d(vertices, edges, edge_patch, 34, eps=1e-6)
+    per_pair = boundary_matrix_3d(vertices, edges, edge_patch, 34, eps=1e-6, far_blocks=False)
+    np.testing.assert_allclose(blocked.Q, per_pair.Q, rtol=1e-10, atol=1e-12 * np.abs(per_pair.Q).max())
+    assert blocked.info["n_far_chunk_pairs"] > 0
+    order = np.argsort(edge_patch, kind="stable")
+    starts = vertices[edges[order, 0]]
+    vectors = vertices[edges[order, 1]] - starts
+    nodes, weights = gauss_legendre_table(8)
+    blocks = _far_blocks.FarBlocks(starts, vectors, np.linalg.norm(vectors, axis=1), edge_patch[order], 1e-6, nodes,
+                                   weights, point_count_thresholds(8, ADAPTIVE_ETA), ADAPTIVE_ETA)
+    assert len(blocks.chunk_patch) <= max(max_chunks, 4) + 4  # rounding up adds at most one per patch
+    assert set(blocks.chunk_patch.tolist()) <= {0, 1, 2, 3}  # the triangles take no part
+    assert np.all(blocks.segment_chunk[-90:] == len(blocks.chunk_patch))
 
 
 def test_tensor_block_is_the_double_sum():
