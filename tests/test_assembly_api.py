@@ -50,6 +50,19 @@ def test_solid_angles_and_winding_numbers_match_libigl():
                                rtol=1e-10, atol=1e-12)
 
 
+def test_winding_numbers_on_a_large_open_mesh_match_libigl_solid_angles():
+    # per-triangle solid angles: igl.winding_number itself varied between calls on this mesh
+    from qubo_bench.generators import generate
+
+    instance = generate("attachments3d", seed=2, shape="torus", faces=5000, patches=6).with_truth_applied()
+    body = slice(*instance.meta["parts"][0]["faces"])
+    vertices, faces = instance.vertices, instance.faces[body]
+    points = np.array([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.05), (0.0, 0.0, 1.0), (1.3, 0.2, 0.1)])
+    expected = [sum(igl.solid_angle(*(vertices[corner][None] for corner in face), p[None]) for face in faces)
+                for p in points]
+    np.testing.assert_allclose(winding_numbers(vertices, faces, points), expected, rtol=1e-10, atol=1e-12)
+
+
 def test_patch_winding_numbers_apply_spins():
     vertices, faces = sphere_with_gaps()
     patches = extract_patches(Instance(vertices, faces))

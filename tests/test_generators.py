@@ -1,9 +1,9 @@
 """Generators: determinism, ground truth (consistency, winding numbers), knobs, parameter checks."""
 
-import igl
 import numpy as np
 import pytest
 
+from assembly import winding_numbers
 from qubo_bench.errors import InputError
 from qubo_bench.generators import FAMILIES, generate
 from qubo_bench.generators.shapes2d import torso_outline
@@ -35,7 +35,12 @@ def solid_faces(instance: Instance) -> np.ndarray:
 
 
 def winding_3d(instance: Instance, faces: np.ndarray, points) -> np.ndarray:
-    return igl.winding_number(instance.vertices, np.ascontiguousarray(faces), np.asarray(points, np.float64))
+    """The exact solid-angle sum (the project's kernel, checked against libigl in test_assembly_api).
+
+    Not ``igl.winding_number``: on open meshes of a few thousand faces libigl 2.6.3 returned a
+    different value at the same point from call to call (seen at a torus's centre).
+    """
+    return winding_numbers(instance.vertices, np.ascontiguousarray(faces), np.asarray(points, np.float64))
 
 
 def winding_2d(vertices: np.ndarray, segments: np.ndarray, points) -> np.ndarray:
