@@ -125,7 +125,7 @@ def _negate(token: str) -> str:
 
 
 def _edit_obj(path: str, polygons, flips: np.ndarray, n_vertices: int):
-    lines = open(path, encoding="utf-8").read().splitlines(keepends=True)
+    lines = _read_text(path)
     counts = {"v": 0, "vt": 0, "vn": 0}
     last_normal_line = -1
     parsed = []  # (line number, corner tokens resolved to absolute 1-based indices)
@@ -153,11 +153,11 @@ def _edit_obj(path: str, polygons, flips: np.ndarray, n_vertices: int):
                 corner[2] = str(negated.setdefault(original, counts["vn"] + len(negated) + 1))
         lines[number] = _with_tokens(lines[number], ["f"] + ["/".join(c) for c in corners])
     if negated:
-        extra = "".join("vn " + " ".join(_negate(t) for t in normals[original - 1][1:4]) + "\n"
+        last = lines[last_normal_line]
+        newline = last[len(last.rstrip("\r\n")):] or ("\r\n" if lines[0].endswith("\r\n") else "\n")
+        extra = "".join("vn " + " ".join(_negate(t) for t in normals[original - 1][1:4]) + newline
                         for original in sorted(negated, key=negated.get))
-        if not lines[last_normal_line].endswith("\n"):
-            lines[last_normal_line] += "\n"
-        lines[last_normal_line] += extra
+        lines[last_normal_line] = last + ("" if last.endswith("\n") else newline) + extra
         # later faces that count vn back from the latest one would now reach the copies
         for number, corners in parsed:
             tokens = lines[number].split("#", 1)[0].split()[1:]
@@ -176,18 +176,34 @@ def _absolute_corner(token: str, counts: dict) -> list:
 
 
 def _with_tokens(line: str, tokens: list) -> str:
-    """``line`` with its tokens replaced, keeping its indentation, comment and line ending."""
-    body, hash_, comment = line.partition("#")
-    ending = line[len(line.rstrip("\r\n")):] if not comment else ""
+    """``line`` with its tokens replaced, keeping its indentation, trailing space, comment and line ending."""
+    content = line.rstrip("\r\n")
+    ending = line[len(content):]
+    body, hash_, comment = content.partition("#")
     indent = body[: len(body) - len(body.lstrip())]
-    return indent + " ".join(tokens) + (" " + hash_ + comment if comment else ending)
+    space = body[len(body.rstrip()):]
+    if hash_:
+        return indent + " ".join(tokens) + (space or " ") + hash_ + comment + ending
+    return indent + " ".join(tokens) + space + ending
+
+
+def _split_lines(text: str) -> list:
+    """Lines with their endings, split at ``\n`` only (``\r`` and other characters stay in the line)."""
+    lines = [line + "\n" for line in text.split("\n")]
+    lines[-1] = lines[-1][:-1]
+    return lines if lines[-1] else lines[:-1]
+
+
+def _read_text(path: str) -> list:
+    with open(path, encoding="utf-8", newline="") as handle:
+        return _split_lines(handle.read())
 
 
 # --- OFF -----------------------------------------------------------------------------------
 
 
 def _edit_off(path: str, polygons, flips: np.ndarray, n_vertices: int):
-    lines = open(path, encoding="utf-8").read().splitlines(keepends=True)
+    lines = _read_text(path)
     records = [n for n, line in enumerate(lines) if line.split("#")[0].split()]
     header = lines[records[0]].split("#")[0].split()
     keyword = header[0]  # [ST][C][N][4][n]OFF; a lower-case n is a dimension, not normals
@@ -229,7 +245,7 @@ def _edit_ply(path: str, polygons, flips: np.ndarray, n_vertices: int):
 
 
 def _edit_ply_text(body: str, elements, flips, normal_flips):
-    lines = body.splitlines(keepends=True)
+    lines = _split_lines(body)
     records = [n for n, line in enumerate(lines) if line.split()]
     at, negated = 0, 0
     for name, count, properties in elements:
@@ -373,7 +389,7 @@ def _stl_binary(data: bytes, count: int):
 
 
 def _stl_text(text: str):
-    lines = text.splitlines(keepends=True)
+    lines = _split_lines(text)
     facets = []  # (normal line, [three vertex lines])
     for number, line in enumerate(lines):
         words = line.split()

@@ -69,8 +69,22 @@ def test_obj_keeps_every_other_line_and_negates_the_flipped_corners_normals(tmp_
         if not FLIPPED_QUADS[k]:
             assert line == lines[last_vn + 3 + k]
     # a flipped quad: first corner kept, the rest reversed, normal index -> its negated copy
-    assert faces[2] == "f 5/1/7 1/4/7 2/3/7 6/2/7 # face 2"
-    assert faces[5] == "f 8/1/8 4/4/8 1/3/8 5/2/8 # face 5"
+    assert faces[2] == "f 5/1/7 1/4/7 2/3/7 6/2/7  # face 2"
+    assert faces[5] == "f 8/1/8 4/4/8 1/3/8 5/2/8  # face 5"
+
+
+def test_crlf_endings_trailing_spaces_and_comments_survive(tmp_path):
+    lines = ["# made on Windows"] + [f"v {x} {y} {z} " for x, y, z in CORNERS] + ["vn 0 0 1"]
+    lines += ["f " + " ".join(f"{v + 1}//1" for v in q) + " \t# quad" for q in GIVEN]
+    content = "\r\n".join(lines) + "\r\n"
+    out, info = rewrite(tmp_path, "windows.obj", content.encode())
+    written = out.read_bytes().decode().split("\r\n")
+    assert "\n" not in "".join(written)  # every line still ends in CRLF
+    original = content.split("\r\n")
+    assert written[:10] == original[:10] and written[10] == "vn -0 -0 -1"
+    for k, line in enumerate(written[11:17]):
+        assert line == original[10 + k] if not FLIPPED_QUADS[k] else line.endswith("//2 \t# quad")
+    assert info["normals_negated"] == 1
 
 
 def test_obj_relative_indices_are_resolved_where_normals_are_added(tmp_path):
