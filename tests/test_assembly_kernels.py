@@ -241,15 +241,18 @@ def test_segment_rule_is_exact_to_its_degree():
             assert weights @ nodes**k == pytest.approx(1 / (k + 1), rel=1e-13)
 
 
-def test_result_does_not_depend_on_thread_count():
+@pytest.mark.parametrize("rim_points", [(5, 8), (40, 60)])
+def test_result_does_not_depend_on_thread_count(rim_points):
     rng = np.random.default_rng(9)
-    vertices, _, _, edges, edge_patch = random_fan_patches(rng, n_patches=4, spacing=0.9)
+    vertices, _, _, edges, edge_patch = random_fan_patches(rng, n_patches=4, spacing=0.9 + rim_points[0] / 100,
+                                                           rim_points=rim_points)
     previous = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        one = boundary_matrix_3d(vertices, edges, edge_patch, 4).Q
+        one = boundary_matrix_3d(vertices, edges, edge_patch, 4)
         numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        two = boundary_matrix_3d(vertices, edges, edge_patch, 4).Q
+        two = boundary_matrix_3d(vertices, edges, edge_patch, 4)
     finally:
         numba.set_num_threads(previous)
-    assert np.array_equal(one, two)
+    assert np.array_equal(one.Q, two.Q)
+    assert one.info["n_far_chunk_pairs"] > 0
