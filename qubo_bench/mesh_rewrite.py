@@ -146,7 +146,7 @@ def _edit_obj(path: str, polygons, flips: np.ndarray, n_vertices: int):
     for (number, corners), flipped in zip(parsed, flips):
         if not flipped:
             continue
-        corners = reversed_polygon(corners)
+        corners = [list(corner) for corner in reversed_polygon(corners)]  # parsed stays as read
         for corner in corners:
             if len(corner) == 3 and corner[2]:
                 original = int(corner[2])
@@ -160,10 +160,15 @@ def _edit_obj(path: str, polygons, flips: np.ndarray, n_vertices: int):
         lines[last_normal_line] = last + ("" if last.endswith("\n") else newline) + extra
         # later faces that count vn back from the latest one would now reach the copies
         for number, corners in parsed:
-            tokens = lines[number].split("#", 1)[0].split()[1:]
-            if number > last_normal_line and any(t.split("/")[2:3] and t.split("/")[2].startswith("-") for t in tokens):
+            if number > last_normal_line and _counts_normals_back(lines[number]):
                 lines[number] = _with_tokens(lines[number], ["f"] + ["/".join(c) for c in corners])
     return "".join(lines).encode("utf-8"), len(negated)
+
+
+def _counts_normals_back(line: str) -> bool:
+    """Whether a face record refers to a normal by a negative (relative) index."""
+    corners = line.split("#", 1)[0].split()[1:]
+    return any(len(fields) == 3 and fields[2].startswith("-") for fields in (c.split("/") for c in corners))
 
 
 def _absolute_corner(token: str, counts: dict) -> list:
