@@ -292,9 +292,9 @@ class _PlyText:
     def element(self, count: int, properties: list) -> dict:
         if all(size is None for _, _, size in properties):
             n = count * len(properties)
+            if self.at + n > len(self.tokens):
+                raise InputError(f"truncated PLY file: {count} records of {len(properties)} values announced")
             table = np.array(self.tokens[self.at : self.at + n], np.float64).reshape(count, len(properties))
-            if table.shape[0] != count:
-                raise InputError("truncated PLY file")
             self.at += n
             return {name: table[:, k] for k, (name, _, _) in enumerate(properties)}
         values = {name: [] for name, _, _ in properties}

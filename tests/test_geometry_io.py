@@ -197,6 +197,7 @@ def test_write_refuses_mismatched_dimension_and_format(tmp_path):
         ("empty.obj", "v 0 0 0\nv 1 0 0\n", "empty"),
         ("garbage.obj", "v 0 zero 0\n", "unreadable"),
         ("short.off", "OFF\n3 1 0\n0 0 0\n", "truncated"),
+        ("short.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n0\n", "truncated PLY"),
         ("notoff.off", "hello\n", "OFF header"),
         ("two.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n", "at least 3"),
         ("binary.ply", "\x00\x01garbage", "not a PLY file"),
