@@ -38,8 +38,10 @@ __all__ = [
 
 def _ordered_samples(sampleset, n: int) -> np.ndarray:
     """(m, n) int8 samples with columns in variable order 0..n−1."""
-    variables = list(sampleset.variables)
-    columns = [variables.index(v) for v in range(n)]
+    variables = sampleset.variables  # dimod Variables: index() is a hash look-up (a list's is O(n))
+    columns = np.fromiter((variables.index(v) for v in range(n)), dtype=np.int64, count=n)
+    if np.array_equal(columns, np.arange(n)):
+        return np.asarray(sampleset.record.sample, dtype=np.int8)
     return np.asarray(sampleset.record.sample[:, columns], dtype=np.int8)
 
 

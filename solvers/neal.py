@@ -1,11 +1,20 @@
 """Simulated annealing through dwave-neal's ``SimulatedAnnealingSampler``.
 
-All reads run in **one** sampler call (the BQM is built and converted once). A time limit is
-honoured between reads through the sampler's ``interrupt_function``, which stops before a read
-that is not expected to end in time (the mean time per read so far): the reads returned are
-then the first reads of the untimed run with the same seed, so a time limit can shorten a run
-but never change its reads. The best read is returned; every read's energy (recomputed from
-the problem) is in ``info['read_energies']`` for success-probability and TTS statistics.
+The reads run in deterministic **calls** of :func:`reads_per_call` reads each (one call for up to
+2²⁶ / n reads: 67 000 at n = 1 000), each with its own seed and initial states drawn from the
+solver's seed (:func:`call_seeds`): which reads are made depends on ``num_reads`` and n only,
+never on the clock or the load. A time limit is honoured between reads through the sampler's
+``interrupt_function`` and between calls, stopping before a read that is not expected to end in
+time (the mean time per read so far): the reads returned are then the first reads of the
+untimed run with the same seed, so a time limit can shorten a run but never change its reads.
+The best read is returned; every read's energy (recomputed from the problem) is in
+``info['read_energies']`` for success-probability and TTS statistics.
+
+**Setup.** dimod's ``parse_initial_states``, called by every ``sample``, computes the energy of
+each initial state (num_reads × couplings operations, outside any interrupt: 14 s for 10⁴
+reads at n = 1 000 dense, for reads of 30 ms each). The sampler used here
+(:class:`_PresetStartSampler`) takes the solver's own initial states and skips that, so a
+call's setup no longer grows with its reads.
 
 The work budget is num_reads × num_sweeps sweeps, each read capped at ``max_sweep_work``
 coupling updates (sweeps × couplings; :func:`default_num_sweeps`), so that one read — which
@@ -20,13 +29,15 @@ from __future__ import annotations
 
 import math
 
+import dimod
 import neal
 import numpy as np
 
 from solvers._params import ParameterError, check_float, check_int
 from solvers.dimod_adapters import SamplerSolver
 
-__all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "SWEEP_WORK", "ASSUMED_UPDATE_RATE"]
+__all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "reads_per_call", "call_seeds", "SWEEP_WORK",
+           "ASSUMED_UPDATE_RATE", "STATE_BYTES_PER_CALL"]
 
 #: Default ``max_sweep_work``: coupling updates per read (sweeps × stored couplings). At the
 #: 1.1·10⁸ updates/s measured on the loaded development machine (n = 10⁴ dense, load 12), 2·10⁹
@@ -38,6 +49,47 @@ SWEEP_WORK = 2e9
 #: touches each coupling twice; 40 mostly hot sweeps at n = 10⁴ dense took 2.2 s each at load 6
 #: (2.2·10⁷ couplings/s), so 10⁷ leaves a factor of two.
 ASSUMED_UPDATE_RATE = 1e7
+
+
+#: Bytes of initial states (int8, reads × n) in one sampler call: bounds the memory of a call
+#: (its states, its output samples) whatever ``num_reads``.
+STATE_BYTES_PER_CALL = 2**26
+
+
+def reads_per_call(num_reads: int, n: int) -> list[int]:
+    """Reads of each sampler call, in order: at most STATE_BYTES_PER_CALL / n per call.
+
+    A function of ``num_reads`` and ``n`` only, so the reads are the same with or without a
+    time limit and under any load.
+    """
+    per_call = max(1, STATE_BYTES_PER_CALL // max(n, 1))
+    full, rest = divmod(int(num_reads), per_call)
+    return [per_call] * full + ([rest] if rest else [])
+
+
+def call_seeds(seed: int, call: int) -> tuple[int, np.random.Generator]:
+    """(neal seed, generator of the initial states) of sampler call number ``call``."""
+    rng = np.random.default_rng([seed, 2, call])  # streams apart from other solvers' ([seed, 1])
+    return int(rng.integers(0, 2**31)), rng
+
+
+class _PresetStartSampler(neal.SimulatedAnnealingSampler):
+    """neal's sampler, taking the given initial states without computing their energies.
+
+    dimod's ``parse_initial_states`` returns the states as a SampleSet built with
+    ``from_samples_bqm``, which evaluates every state's energy (unused by the annealer): the
+    cost of one sweep per read, before the first read and outside the interrupt function.
+    """
+
+    def parse_initial_states(self, bqm, initial_states=None, initial_states_generator="random", num_reads=None,
+                             seed=None, copy_always=False):
+        from dimod.core.initialized import ParsedInputs
+
+        states, variables = initial_states  # (reads, n) int8 of ±1, variables 0..n-1
+        if num_reads != len(states) or bqm.vartype is not dimod.SPIN:
+            raise ValueError("_PresetStartSampler takes one spin state per read")
+        sampleset = dimod.SampleSet.from_samples((states, variables), dimod.SPIN, energy=np.zeros(len(states)))
+        return ParsedInputs(sampleset, "none", num_reads, seed)
 
 
 def default_num_sweeps(num_couplings: int, num_sweeps: int = 1000, max_sweep_work: float | None = SWEEP_WORK) -> int:
@@ -59,8 +111,14 @@ class _ReadPacer:
 
     def __call__(self) -> bool:
         self.reads += 1
-        per_read = (self.deadline.elapsed() - self.start) / self.reads
-        return self.deadline.time_limit is not None and self.deadline.remaining() < per_read
+        return self.out_of_time()
+
+    def out_of_time(self) -> bool:
+        """Is the next read expected to end after the limit? (never before a first read)"""
+        if self.deadline.time_limit is None or self.reads == 0:
+            return False
+        per_read = (self.deadline.elapsed() - self.start) / self.reads  # setup of the calls included
+        return self.deadline.remaining() < per_read
 
 
 def default_beta_range(problem, max_single_qubit_excitation_rate: float = 0.01) -> list[float]:
@@ -156,10 +214,12 @@ class NealSolver(SamplerSolver):
         return default_num_sweeps(max(problem.nnz - problem.n, 0) // 2, self.num_sweeps, work)
 
     def _sampler(self):
-        return neal.SimulatedAnnealingSampler()
+        return _PresetStartSampler()
 
     def _sampler_bytes(self, problem) -> float:
-        return super()._sampler_bytes(problem) + 8.0 * self.sweeps_for(problem)  # the beta schedule
+        call = max(reads_per_call(self.num_reads, problem.n))
+        # one call's initial states and output samples (int8) and every read's energy
+        return 2.0 * call * problem.n + 16.0 * self.num_reads + 8.0 * self.sweeps_for(problem)
 
     def _sample_kwargs(self, problem, deadline) -> dict:
         beta_range = list(self.beta_range) if self.beta_range is not None else default_beta_range(problem)
@@ -169,12 +229,24 @@ class NealSolver(SamplerSolver):
         from solvers.dimod_adapters import _repeat_samples
 
         kwargs = self._sample_kwargs(problem, deadline)
+        pacer = _ReadPacer(deadline)
         if deadline.time_limit is not None:
-            kwargs["interrupt_function"] = _ReadPacer(deadline)
-        seed = seed % 2**31  # neal accepts seeds below 2^31 only
-        sampleset = sampler.sample(bqm, num_reads=self.num_reads, seed=seed, **kwargs)
-        samples = _repeat_samples(sampleset, problem.n)
-        return samples, [(deadline.elapsed(), len(samples))]
+            kwargs["interrupt_function"] = pacer
+        blocks, chunks = [], []
+        for call, size in enumerate(reads_per_call(self.num_reads, problem.n)):
+            if pacer.out_of_time():
+                break
+            call_seed, rng = call_seeds(seed, call)
+            states = (2 * rng.integers(0, 2, size=(size, problem.n), dtype=np.int8) - 1).astype(np.int8)
+            sampleset = sampler.sample(bqm, num_reads=size, seed=call_seed, initial_states=(states, range(problem.n)),
+                                       **kwargs)
+            del states
+            blocks.append(_repeat_samples(sampleset, problem.n))
+            chunks.append((deadline.elapsed(), len(blocks[-1])))
+            if len(blocks[-1]) < size:
+                break  # interrupted
+        samples = np.concatenate(blocks) if blocks else np.zeros((0, problem.n), np.int8)
+        return samples, chunks
 
     def _solve(self, problem, *, seed, deadline):
         output = super()._solve(problem, seed=seed, deadline=deadline)

@@ -50,7 +50,7 @@ def test_time_limit_stops_between_reads_and_keeps_the_untimed_reads(monkeypatch)
     result = solver.solve(problem, time_limit=1.0, seed=7)
     assert result.status == "timeout"
     done = result.info["reads_done"]
-    assert 1 <= done < 50 and result.info["chunks"] == 1  # one sampler call, interrupted
+    assert 1 <= done < 50 and result.info["chunks"] == 1  # one sampler call (50 reads), interrupted
     assert len(result.info["read_energies"]) == done
     assert result.info["read_energies"] == untimed[:done]  # the limit shortens, never changes, the reads
     monkeypatch.setattr(Deadline, "clock", staticmethod(SteppingClock(0.125)))
@@ -105,3 +105,69 @@ def test_different_seeds_differ():
     a = NealSolver(num_reads=5, num_sweeps=20).solve(problem, seed=1).info["read_energies"]
     b = NealSolver(num_reads=5, num_sweeps=20).solve(problem, seed=2).info["read_energies"]
     assert a != b
+
+
+def test_reads_per_call_depends_on_reads_and_n_only(monkeypatch):
+    from solvers import neal as neal_module
+    from solvers.neal import reads_per_call
+
+    assert reads_per_call(10_000, 1_000) == [10_000]  # one call up to 2^26 / n reads
+    assert reads_per_call(10**6, 1_000) == [67_108] * 14 + [10**6 - 14 * 67_108]
+    assert sum(reads_per_call(12_345, 20_000)) == 12_345 and max(reads_per_call(12_345, 20_000)) == 3_355
+    monkeypatch.setattr(neal_module, "STATE_BYTES_PER_CALL", 400)
+    assert reads_per_call(23, 40) == [10, 10, 3]
+
+
+def test_time_limit_between_calls_keeps_the_untimed_reads(monkeypatch):
+    from solvers import neal as neal_module
+
+    monkeypatch.setattr(neal_module, "STATE_BYTES_PER_CALL", 40 * 7)  # 7 reads per call at n = 40
+    problem = random_problem(40, seed=3, linear=False)
+    solver = NealSolver(num_reads=30, num_sweeps=20)
+    untimed = solver.solve(problem, seed=5)
+    assert untimed.info["chunks"] == 5 and untimed.info["reads_done"] == 30
+    assert len(set(untimed.info["read_energies"])) > 10  # the calls' seeds differ
+    monkeypatch.setattr(Deadline, "clock", staticmethod(SteppingClock(0.125)))
+    result = solver.solve(problem, time_limit=3.0, seed=5)
+    done = result.info["reads_done"]
+    assert result.status == "timeout" and 7 < done < 30 and result.info["chunks"] >= 2
+    assert result.info["read_energies"] == untimed.info["read_energies"][:done]
+    assert [t for t, _ in result.trace] == sorted(t for t, _ in result.trace)
+
+
+def test_initial_states_are_not_evaluated(monkeypatch):
+    """dimod evaluates every initial state's energy in parse_initial_states (one sweep's cost per
+    read before the first read, 14 s for 10⁴ reads at n = 1 000): the solver's sampler must not."""
+    import dimod
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("initial states evaluated")
+
+    problem = random_problem(30, seed=6)
+    expected = NealSolver(num_reads=40, num_sweeps=50).solve(problem, seed=2)
+    monkeypatch.setattr(dimod.SampleSet, "from_samples_bqm", staticmethod(refuse))
+    monkeypatch.setattr(dimod.BinaryQuadraticModel, "energies", refuse)
+    result = NealSolver(num_reads=40, num_sweeps=50).solve(problem, seed=2)
+    assert result.info["read_energies"] == expected.info["read_energies"]
+
+
+def test_preset_start_sampler_anneals_from_the_given_states():
+    import neal as neal_package
+
+    from solvers.formats import problem_to_bqm
+    from solvers.neal import _PresetStartSampler, call_seeds
+
+    problem = random_problem(30, seed=7)
+    bqm = problem_to_bqm(problem)
+    _, rng = call_seeds(9, 0)
+    states = (2 * rng.integers(0, 2, size=(5, 30), dtype=np.int8) - 1).astype(np.int8)
+    sampler = _PresetStartSampler()
+    assert isinstance(sampler, neal_package.SimulatedAnnealingSampler)
+    parsed = sampler.parse_initial_states(bqm, initial_states=(states, range(30)), num_reads=5, seed=1)
+    assert np.array_equal(parsed.initial_states.record.sample, states) and parsed.num_reads == 5
+    cold = {"num_sweeps": 1, "beta_range": [1e3, 1e3], "seed": 1}  # one sweep: the start shows through
+    a = sampler.sample(bqm, num_reads=5, initial_states=(states, range(30)), **cold).record.sample
+    b = sampler.sample(bqm, num_reads=5, initial_states=(-states, range(30)), **cold).record.sample
+    assert not np.array_equal(a, b)
+    with pytest.raises(ValueError, match="one spin state per read"):
+        sampler.parse_initial_states(bqm, initial_states=(states, range(30)), num_reads=4)
