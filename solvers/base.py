@@ -131,6 +131,17 @@ class Solver(Component):
             return True, f"{self.name} needs a dense Q; this problem is sparse ({problem.nnz} stored entries)"
         return False, ""
 
+    def skip_time_limit(self, problem: IsingProblem, time_limit: float) -> tuple[bool, str]:
+        """(True, reason) if a run on ``problem`` cannot be expected to end within ``time_limit``.
+
+        For solvers with an uninterruptible first step (a model build, a sampler's conversion,
+        one read or one matrix–vector pass) that is not expected to fit. The estimate is a
+        priori — from n, the stored entries and the parameters at stated rates — not measured,
+        so the decision does not depend on the machine's load. Called by :meth:`solve` and
+        :func:`solvers.harness.run` after :meth:`skip`, only with a time limit. Default: never.
+        """
+        return False, ""
+
     def warm_up(self) -> None:
         """Compile or load whatever is compiled lazily, so that timing never includes it."""
 
@@ -163,6 +174,8 @@ class Solver(Component):
         skipped, reason = self.skip(problem)
         if not skipped and problem.is_sparse and not self.accepts_sparse:  # also when skip() is overridden
             skipped, reason = Solver.skip(self, problem)
+        if not skipped and time_limit is not None:
+            skipped, reason = self.skip_time_limit(problem, time_limit)
         if skipped:
             raise SolverSkipped(reason)
         deadline = Deadline(time_limit)

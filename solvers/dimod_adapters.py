@@ -27,6 +27,14 @@ from solvers.problem import IsingProblem
 
 __all__ = [
     "sample_in_chunks",
+    "PresetStartsMixin",
+    "bqm_build_seconds",
+    "num_couplings",
+    "BQM_BUILD_RATE",
+    "SAMPLER_CONVERSION_RATE",
+    "TABU_CONVERSION_RATE",
+    "TABU_READ_SETUP_RATE",
+    "DESCENT_UPDATE_RATE",
     "SamplerSolver",
     "DimodSolver",
     "TabuSolver",
@@ -52,30 +60,84 @@ def _repeat_samples(sampleset, n: int) -> np.ndarray:
     return np.repeat(samples, occurrences, axis=0) if np.any(occurrences != 1) else samples
 
 
-def _call_cost(calls) -> tuple[float, float]:
-    """(setup seconds per call, seconds per read) from the (reads, seconds) of past calls.
+#: Dense entries (n²) per second of the BQM build (:func:`solvers.formats.problem_to_bqm`: an
+#: n × n copy, then dimod's ``add_quadratic_from_dense``, which no time limit can interrupt):
+#: 10⁸ entries took 6.5 s at load 4.6 on the development machine, 16–21 s on a busier one.
+BQM_BUILD_RATE = 1e7
 
-    With calls of one size only, all the time is charged to the reads (setup 0): pessimistic for
-    many reads. With two sizes, the line through the first call and the largest one.
+#: Couplings (pairs i < j) per second of a dwave-samplers sampler's model conversion at each
+#: call (its Cython entry copies the numpy vectors element by element into C++ vectors and
+#: builds adjacency lists, outside any interrupt): neal took 45 s for 5·10⁷ couplings (n = 10⁴
+#: dense, load 4.6; 1.1·10⁶/s) and 2.4 s for 4.5·10⁶ (n = 3 000; 1.9·10⁶/s).
+SAMPLER_CONVERSION_RATE = 1e6
+
+
+def bqm_build_seconds(problem: IsingProblem) -> float:
+    """A-priori seconds to build the BQM of ``problem`` (n² dense entries, or the stored ones,
+    at :data:`BQM_BUILD_RATE`)."""
+    entries = float(problem.nnz) if problem.is_sparse else float(problem.n) ** 2
+    return entries / BQM_BUILD_RATE
+
+
+def num_couplings(problem: IsingProblem) -> int:
+    """Stored off-diagonal pairs i < j (dense: n(n−1)/2)."""
+    return max(problem.nnz - problem.n, 0) // 2
+
+
+class PresetStartsMixin:
+    """A dimod ``Initialized`` sampler that takes the given initial states as they are.
+
+    dimod's ``parse_initial_states`` wraps the states in a SampleSet built with
+    ``from_samples_bqm``, which evaluates every state's energy — num_reads × couplings
+    operations before the first read, unused by the annealer or the descent and outside any
+    interrupt (14 s for 10⁴ reads at n = 1 000 dense). Mixed in before the sampler class, this
+    takes one state per read, in the model's vartype, and skips the energies.
     """
-    first_size, first_time = calls[0]
-    big_size, big_time = max(calls, key=lambda c: c[0])
-    if big_size == first_size:
-        return 0.0, max(t for _, t in calls) / first_size
-    per_read = max((big_time - first_time) / (big_size - first_size), first_time / first_size / 1e3, 1e-9)
-    return max(0.0, first_time - per_read * first_size), per_read
+
+    def parse_initial_states(self, bqm, initial_states=None, initial_states_generator="random", num_reads=None,
+                             seed=None, copy_always=False):
+        from dimod.core.initialized import ParsedInputs
+
+        if initial_states is None:
+            raise ValueError(f"{type(self).__name__} takes one initial state per read (none given)")
+        states, variables = initial_states
+        states = np.asarray(states, dtype=np.int8)
+        if num_reads is None:
+            num_reads = len(states)
+        if num_reads != len(states) or states.ndim != 2 or states.shape[1] != len(bqm):
+            raise ValueError(f"{type(self).__name__} takes one initial state per read, of every variable")
+        sampleset = dimod.SampleSet.from_samples((states, variables), bqm.vartype, energy=np.zeros(len(states)))
+        return ParsedInputs(sampleset, "none", num_reads, seed)
+
+
+def _reads_that_fit(calls, seconds: float) -> int:
+    """The most reads one more call can make in ``seconds`` by a safe bound on past calls.
+
+    A call's time is setup + reads × per-read with both ≥ 0 (and no less for more reads), so a
+    past call of k_j reads in t_j seconds bounds a call of k reads by t_j · max(1, k / k_j): the
+    bound charges the setup to the reads, which a line fitted through noisy calls (1 and 2
+    reads, setup ±50 %) cannot promise — such a fit once predicted 0.45 ms per read and started
+    5 400 reads of 7 ms in a 5 s limit. 0 when no call fits.
+
+    Parameters
+    ----------
+    calls : list of (int, float)
+        (reads, seconds) of each past call.
+    """
+    fits = [int(seconds * reads / elapsed) if elapsed > 0 else 2**62 for reads, elapsed in calls if elapsed <= seconds]
+    return max(fits, default=0)
 
 
 def sample_in_chunks(sampler, bqm, *, n: int, num_reads: int | None, deadline: Deadline, seed: int,
                      seed_parameter: str | None = "seed", initial_states=None, prior_cost=None, **sample_kwargs):
     """Call ``sampler.sample(bqm, ...)`` in chunks of reads until done or out of time.
 
-    Without a time limit all reads go in one call. With one, the first call makes one read and
-    the second at most two; from then on a call's time is modelled as setup + reads × per-read
-    (:func:`_call_cost`, fitted to the calls so far, since a large model's conversion inside the
-    sampler costs as much as many reads). The remaining reads go in one call when they are
-    expected to take at most 3/4 of the remaining time, else as many as fit in half of it; no call
-    starts when one read is not expected to fit.
+    Without a time limit all reads go in one call. With one, the first call makes one read, or
+    as many as the a-priori ``prior_cost`` fits in half the time left; each later call makes as
+    many reads as fit in 3/4 of the time left by a safe bound on the past calls
+    (:func:`_reads_that_fit`: their seconds per read, setup included), so no call is expected to
+    overrun even when the sampler's per-call model conversion costs as much as many reads; no
+    call starts when one read is not expected to fit.
 
     Which reads come out does not depend on the chunking (so not on the machine's load) when
     every read's randomness is fixed in advance: pass ``initial_states`` for samplers whose only
@@ -120,22 +182,19 @@ def sample_in_chunks(sampler, bqm, *, n: int, num_reads: int | None, deadline: D
         elif not calls:
             size = 1
             if prior_cost is not None:
-                if prior_cost[0] + prior_cost[1] * num_reads <= 0.75 * deadline.remaining():
+                setup, per_read = prior_cost
+                remaining = deadline.remaining()
+                if setup + per_read * num_reads <= 0.75 * remaining:
                     size = num_reads
-                elif prior_cost[0] + prior_cost[1] > deadline.remaining():
+                elif setup + per_read > remaining:
                     break  # not even one read is expected to fit
-
+                else:
+                    size = int(min(num_reads, max(1.0, (0.5 * remaining - setup) / per_read)))
         else:
-            setup, per_read = _call_cost(calls)
-            remaining = deadline.remaining()
-            if remaining < setup + per_read:
-                break
             left = num_reads - done
-            if setup + per_read * left <= 0.75 * remaining:
-                size = left
-            else:
-                fit = int(max(1.0, (0.5 * remaining - setup) / per_read))
-                size = min(left, max(2, 2 * calls[-1][0]) if len(calls) == 1 else fit, fit)
+            size = min(left, _reads_that_fit(calls, 0.75 * deadline.remaining()))
+            if size < 1:
+                break  # one more read (with its call's setup) is not expected to fit
         if seed_parameter is not None:
             kwargs[seed_parameter] = int(rng.integers(2**31))  # neal accepts seeds below 2^31 only
         if size is not None:
@@ -200,6 +259,28 @@ class SamplerSolver(Solver):
         except InsufficientMemory as exc:
             return True, str(exc)
         return False, ""
+
+    def setup_seconds(self, problem: IsingProblem) -> float:
+        """A-priori seconds of the sampler's own model conversion at its first call."""
+        return num_couplings(problem) / SAMPLER_CONVERSION_RATE
+
+    def first_read_seconds(self, problem: IsingProblem, time_limit: float) -> float:
+        """A-priori seconds of the shortest read the solver would start under ``time_limit``."""
+        return 0.0
+
+    def skip_time_limit(self, problem: IsingProblem, time_limit: float) -> tuple[bool, str]:
+        """Decline when the BQM build, the sampler's conversion and one read, none of which a
+        time limit can interrupt, are not expected to end in ``time_limit`` (a-priori rates:
+        :data:`BQM_BUILD_RATE`, :data:`SAMPLER_CONVERSION_RATE`, the solver's read model)."""
+        build, setup = bqm_build_seconds(problem), self.setup_seconds(problem)
+        read = self.first_read_seconds(problem, time_limit)
+        if build + setup + read <= time_limit:
+            return False, ""
+        return True, (
+            f"{self.name}: the BQM build (~{build:.3g} s), the sampler's model conversion (~{setup:.3g} s) and one "
+            f"read (~{read:.3g} s), which no time limit interrupts, are expected to take ~{build + setup + read:.3g} s "
+            f"on n = {problem.n} ({num_couplings(problem)} couplings), more than the time limit of {time_limit:g} s"
+        )
 
     def _sample(self, sampler, bqm, problem: IsingProblem, *, seed: int, deadline: Deadline):
         return sample_in_chunks(
@@ -309,13 +390,48 @@ def _random_states(seed: int, num_reads: int, n: int) -> np.ndarray:
     return (2 * rng.integers(0, 2, size=(num_reads, n), dtype=np.int8) - 1).astype(np.int8)
 
 
+#: Dense entries (n²) per second of TabuSampler's model conversion (a dense QUBO matrix from the
+#: BQM, once per solve here): 5.7 s at n = 10⁴ (1.8·10⁷/s), 0.22 s at 3 000 (4·10⁷/s).
+TABU_CONVERSION_RATE = 1.5e7
+
+#: Dense entries (n²) per second of the set-up of one tabu read outside its ``timeout`` (the C++
+#: search copies the matrix twice, allocates and fills an n × n coefficient matrix; dimod
+#: evaluates the start and the result): 16 s per read at n = 10⁴ (6·10⁶/s), 0.45 s at 3 000
+#: (2·10⁷/s), load ~3.
+TABU_READ_SETUP_RATE = 1e7
+
+
+def _tabu_sampler():
+    """TabuSampler taking preset starts, with its dense QUBO converted once per model.
+
+    ``TabuSampler._bqm_to_tabu_qubo`` (private) builds an n × n matrix at every call; the solver
+    calls once per read, so it is cached for the model of the last call. Should dwave-samplers
+    rename it, the override is unused and each call converts again: slower, the same reads.
+    """
+    from dwave.samplers import TabuSampler
+
+    class _Sampler(PresetStartsMixin, TabuSampler):
+        _cache: tuple = (None, None)
+
+        def _bqm_to_tabu_qubo(self, bqm):
+            if self._cache[0] is not bqm:
+                self._cache = (bqm, TabuSampler._bqm_to_tabu_qubo(bqm))
+            return self._cache[1]
+
+    return _Sampler()
+
+
 class TabuSolver(SamplerSolver):
     """dwave-samplers' ``TabuSampler`` (multistart tabu search) with a deterministic budget.
 
-    All reads go in one call (one model conversion), with starts drawn from the seed; each read
-    stops after ``num_restarts`` restarts (a deterministic amount of work: every simple tabu
-    search stage makes max(n·coefficient_z_first, lower_bound_z) variable updates, see
-    dwave-samplers) or, as a safety net, after ``timeout`` ms.
+    Each read is one sampler call (the dense QUBO converted once, :func:`_tabu_sampler`), with
+    its start and seed drawn from the solver's seed; each read stops after ``num_restarts``
+    restarts (a deterministic amount of work: every simple tabu search stage makes
+    max(n·coefficient_z_first, lower_bound_z) variable updates, see dwave-samplers) or, as a
+    safety net, after ``timeout`` ms. Under a time limit no read starts that is not expected to
+    end in time (the mean of the reads so far), so the reads are the first reads of the untimed
+    run; each read's ``timeout`` is its share of the time left after the reads' set-up (n² work
+    per read outside the timeout, :data:`TABU_READ_SETUP_RATE` a priori, then as measured).
 
     Parameters
     ----------
@@ -350,12 +466,20 @@ class TabuSolver(SamplerSolver):
         self.lower_bound_z = check_int(self.name, "lower_bound_z", lower_bound_z, minimum=1, allow_none=True)
 
     def _sampler(self):
-        from dwave.samplers import TabuSampler
-
-        return TabuSampler()
+        return _tabu_sampler()
 
     def _sampler_bytes(self, problem) -> float:
         return super()._sampler_bytes(problem) + 3 * 8.0 * problem.n**2  # its dense QUBO and a copy
+
+    def setup_seconds(self, problem) -> float:
+        return float(problem.n) ** 2 / TABU_CONVERSION_RATE
+
+    def read_setup_seconds(self, problem) -> float:
+        """A-priori seconds of one read outside its timeout (n² at :data:`TABU_READ_SETUP_RATE`)."""
+        return float(problem.n) ** 2 / TABU_READ_SETUP_RATE
+
+    def first_read_seconds(self, problem, time_limit: float) -> float:
+        return self.read_setup_seconds(problem) + 1e-3  # the smallest timeout, 1 ms
 
     def _sample_kwargs(self, problem, deadline) -> dict:
         kwargs = {"num_restarts": self.num_restarts}
@@ -371,21 +495,35 @@ class TabuSolver(SamplerSolver):
         # call at n = 1 000 dense); a binary model goes through the compiled path.
         bqm.change_vartype(dimod.BINARY, inplace=True)
         states = (_random_states(seed, self.num_reads, problem.n) + 1) // 2  # (reads, n) 0/1
-        timeout = self.timeout
-        if deadline.time_limit is not None:
-            # One call for every read; each read may use its share of what is left after the
-            # sampler's own model conversion (a dense n² matrix: about twice the BQM build).
-            conversion = 2.0 * deadline.elapsed()
-            left = deadline.remaining() - conversion
-            if left <= 0.0:
-                return np.zeros((0, problem.n), np.int8), []
-            share = max(1, int(1000 * left / self.num_reads))
-            timeout = share if timeout is None else min(timeout, share)
-        sampleset = sampler.sample(bqm, num_reads=self.num_reads, seed=seed % 2**31, timeout=timeout,
-                                   initial_states=(states, range(problem.n)),
-                                   **self._sample_kwargs(problem, deadline))
-        samples = (2 * _repeat_samples(sampleset, problem.n) - 1).astype(np.int8)
-        return samples, [(deadline.elapsed(), len(samples))]
+        read_seeds = np.random.default_rng([seed, 3]).integers(0, 2**31, size=self.num_reads)
+        kwargs = self._sample_kwargs(problem, deadline)
+        blocks, chunks = [], []
+        start, overheads = deadline.elapsed(), []  # seconds of each read outside its timeout
+        for k in range(self.num_reads):
+            timeout = self.timeout
+            if deadline.time_limit is not None:
+                remaining, left = deadline.remaining(), self.num_reads - k
+                if k and remaining < (deadline.elapsed() - start) / k:
+                    break  # the next read is not expected to end in time
+                overhead = max(overheads) if overheads else self.setup_seconds(problem) + self.read_setup_seconds(problem)
+                share = int(1000 * (remaining - left * overhead) / left)
+                if k == 0 and share < 1 and remaining < overhead:
+                    break
+                timeout = max(1, share) if timeout is None else max(1, min(timeout, share))
+            read_start = deadline.elapsed()
+            sampleset = sampler.sample(bqm, num_reads=1, seed=int(read_seeds[k]), timeout=timeout,
+                                       initial_states=(states[k : k + 1], range(problem.n)), **kwargs)
+            blocks.append((2 * _repeat_samples(sampleset, problem.n) - 1).astype(np.int8))
+            chunks.append((deadline.elapsed(), 1))
+            used = (timeout or 0) / 1000.0
+            overheads.append(max(0.0, chunks[-1][0] - read_start - used))
+        samples = np.concatenate(blocks) if blocks else np.zeros((0, problem.n), np.int8)
+        return samples, chunks
+
+
+#: Updates per second of a steepest descent from a random start, counting n flips of O(n +
+#: degree) each: a read took 6 ms at n = 990 dense (load 4.5) against the 20 ms this predicts.
+DESCENT_UPDATE_RATE = 1e8
 
 
 class SteepestDescentSolver(SamplerSolver):
@@ -412,18 +550,23 @@ class SteepestDescentSolver(SamplerSolver):
     def _sampler(self):
         from dwave.samplers import SteepestDescentSolver as Sampler
 
-        return Sampler()
+        class _Sampler(PresetStartsMixin, Sampler):
+            pass
+
+        return _Sampler()
 
     def _sample_kwargs(self, problem, deadline) -> dict:
         return {"large_sparse_opt": self.large_sparse_opt}
 
     def prior_cost(self, problem) -> tuple[float, float]:
-        """A-priori (setup, per-read) seconds: the sampler's model conversion at 10⁶ pairs per
-        second, and a descent of at most ~n flips of O(n + degree) each at 10⁷ per second. At
-        n ≤ 10³ that is 10–100× slower than measured (small problems skip the chunking probe);
-        at n = 10⁴ dense under load 12 one call took 84 s, about the estimate of 70 s."""
-        n, pairs = problem.n, max(problem.nnz - problem.n, 0)
-        return pairs / 1e6, n * (n + pairs / max(n, 1)) / 1e7
+        """A-priori (setup, per-read) seconds: the sampler's model conversion
+        (:meth:`setup_seconds`), and a descent of at most ~n flips of O(n + degree) each at
+        :data:`DESCENT_UPDATE_RATE`."""
+        n, entries = problem.n, max(problem.nnz - problem.n, 0)
+        return self.setup_seconds(problem), n * (n + entries / max(n, 1)) / DESCENT_UPDATE_RATE
+
+    def first_read_seconds(self, problem, time_limit: float) -> float:
+        return self.prior_cost(problem)[1]
 
     def _sample(self, sampler, bqm, problem, *, seed, deadline):
         states = _random_states(seed, self.num_reads, problem.n)

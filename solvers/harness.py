@@ -4,7 +4,8 @@ The harness trusts nothing a solver reports. It measures the wall time itself, c
 evaluates their energy with :meth:`IsingProblem.energy`, and keeps what the solver claimed in
 ``info`` (``solver_energy``, ``solver_wall_time``) with a flag when a claim is inconsistent
 (``energy_mismatch``, ``bound_violation``). Works for any object with ``solve(problem, *,
-time_limit, seed)``; a ``skip(problem)`` method is honoured when present.
+time_limit, seed)``; ``skip(problem)`` and, with a time limit, ``skip_time_limit(problem,
+time_limit)`` are honoured when present.
 
 **Ties.** Spins are reported in a canonical form so that equal-energy minimizers never make
 two runs differ: when h = 0, E(s) = E(−s) exactly (also in floating point: every product
@@ -111,6 +112,9 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
         skip = lambda _: (True, f"{name} does not declare accepts_sparse; this problem is sparse")  # noqa: E731
     if skip is not None:
         skipped, reason = skip(problem)
+        skip_time_limit = getattr(solver, "skip_time_limit", None)
+        if not skipped and time_limit is not None and skip_time_limit is not None:
+            skipped, reason = skip_time_limit(problem, time_limit)
         if skipped:
             if not catch_errors:
                 raise SolverSkipped(f"solver {name!r} skipped the problem: {reason}")

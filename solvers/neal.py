@@ -29,15 +29,14 @@ from __future__ import annotations
 
 import math
 
-import dimod
 import neal
 import numpy as np
 
 from solvers._params import ParameterError, check_float, check_int
-from solvers.dimod_adapters import SamplerSolver
+from solvers.dimod_adapters import PresetStartsMixin, SamplerSolver, num_couplings
 
 __all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "reads_per_call", "call_seeds", "SWEEP_WORK",
-           "ASSUMED_UPDATE_RATE", "STATE_BYTES_PER_CALL"]
+           "ASSUMED_UPDATE_RATE", "HOT_UPDATE_RATE", "STATE_BYTES_PER_CALL"]
 
 #: Default ``max_sweep_work``: coupling updates per read (sweeps × stored couplings). At the
 #: 1.1·10⁸ updates/s measured on the loaded development machine (n = 10⁴ dense, load 12), 2·10⁹
@@ -50,6 +49,12 @@ SWEEP_WORK = 2e9
 #: (2.2·10⁷ couplings/s), so 10⁷ leaves a factor of two.
 ASSUMED_UPDATE_RATE = 1e7
 
+
+#: Coupling updates per second of one hot sweep (every flip accepted): measured 1·10⁸/s at β = 0
+#: on n = 3 000 dense (load 3), halved. Only for deciding whether a first read can fit at all
+#: (:meth:`NealSolver.first_read_seconds`); the sweeps of a read are capped at the slower
+#: :data:`ASSUMED_UPDATE_RATE`.
+HOT_UPDATE_RATE = 5e7
 
 #: Bytes of initial states (int8, reads × n) in one sampler call: bounds the memory of a call
 #: (its states, its output samples) whatever ``num_reads``.
@@ -73,23 +78,8 @@ def call_seeds(seed: int, call: int) -> tuple[int, np.random.Generator]:
     return int(rng.integers(0, 2**31)), rng
 
 
-class _PresetStartSampler(neal.SimulatedAnnealingSampler):
-    """neal's sampler, taking the given initial states without computing their energies.
-
-    dimod's ``parse_initial_states`` returns the states as a SampleSet built with
-    ``from_samples_bqm``, which evaluates every state's energy (unused by the annealer): the
-    cost of one sweep per read, before the first read and outside the interrupt function.
-    """
-
-    def parse_initial_states(self, bqm, initial_states=None, initial_states_generator="random", num_reads=None,
-                             seed=None, copy_always=False):
-        from dimod.core.initialized import ParsedInputs
-
-        states, variables = initial_states  # (reads, n) int8 of ±1, variables 0..n-1
-        if num_reads != len(states) or bqm.vartype is not dimod.SPIN:
-            raise ValueError("_PresetStartSampler takes one spin state per read")
-        sampleset = dimod.SampleSet.from_samples((states, variables), dimod.SPIN, energy=np.zeros(len(states)))
-        return ParsedInputs(sampleset, "none", num_reads, seed)
+class _PresetStartSampler(PresetStartsMixin, neal.SimulatedAnnealingSampler):
+    """neal's sampler, taking the solver's initial states without evaluating their energies."""
 
 
 def default_num_sweeps(num_couplings: int, num_sweeps: int = 1000, max_sweep_work: float | None = SWEEP_WORK) -> int:
@@ -211,10 +201,14 @@ class NealSolver(SamplerSolver):
         if time_limit is not None:
             allowed = time_limit * ASSUMED_UPDATE_RATE
             work = allowed if work is None else min(work, allowed)
-        return default_num_sweeps(max(problem.nnz - problem.n, 0) // 2, self.num_sweeps, work)
+        return default_num_sweeps(num_couplings(problem), self.num_sweeps, work)
 
     def _sampler(self):
         return _PresetStartSampler()
+
+    def first_read_seconds(self, problem, time_limit: float) -> float:
+        """A read of :meth:`sweeps_for` sweeps, all hot, at :data:`HOT_UPDATE_RATE`."""
+        return self.sweeps_for(problem, time_limit) * num_couplings(problem) / HOT_UPDATE_RATE
 
     def _sampler_bytes(self, problem) -> float:
         call = max(reads_per_call(self.num_reads, problem.n))

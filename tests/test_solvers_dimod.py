@@ -112,7 +112,7 @@ def test_tabu_budget_is_deterministic_and_the_time_limit_reaches_timeout(monkeyp
     first = solver.solve(problem, seed=11)
     second = solver.solve(problem, seed=11)
     assert first.info["read_energies"] == second.info["read_energies"] and first.status == "ok"
-    assert first.info["chunks"] == 1 and first.info["reads_done"] == 6
+    assert first.info["chunks"] == 6 and first.info["reads_done"] == 6  # one call per read
     assert first.energy == pytest.approx(brute_force(problem)[0])
     seen = []
     original = TabuSampler.sample
@@ -123,7 +123,8 @@ def test_tabu_budget_is_deterministic_and_the_time_limit_reaches_timeout(monkeyp
 
     monkeypatch.setattr(TabuSampler, "sample", spy)
     solver.solve(problem, time_limit=3.0, seed=11)
-    assert 1 <= seen[-1]["timeout"] <= 500 and seen[-1]["num_restarts"] == 2  # 3 s over 6 reads
+    assert len(seen) == 6 and 1 <= seen[0]["timeout"] <= 500 and seen[0]["num_restarts"] == 2  # 3 s over 6 reads
+    assert all(1 <= call["timeout"] <= 3000 for call in seen)  # later reads share what earlier ones left
     solver.solve(problem, seed=11)
     assert seen[-1]["timeout"] is None
     TabuSolver(timeout=40).solve(problem, time_limit=30.0, seed=0)
@@ -148,20 +149,141 @@ def test_memory_beyond_the_machine_is_a_skip(monkeypatch):
     assert skipped and "neal on 40 spins" in reason and "needs" in reason
 
 
-def test_call_cost_separates_setup_from_reads():
-    from solvers.dimod_adapters import _call_cost
+def test_reads_that_fit_is_a_safe_bound():
+    from solvers.dimod_adapters import _reads_that_fit
 
-    assert _call_cost([(1, 2.0)]) == (0.0, 2.0)  # one size: all charged to the reads
-    setup, per_read = _call_cost([(1, 1.01), (2, 1.02)])
-    assert setup == pytest.approx(1.0) and per_read == pytest.approx(0.01)
-    setup, per_read = _call_cost([(1, 1.0), (2, 0.9)])  # noise: never a negative cost per read
-    assert per_read > 0 and setup >= 0
+    assert _reads_that_fit([(1, 2.0)], 10.0) == 5  # all charged to the reads
+    assert _reads_that_fit([(1, 1.01), (2, 1.02)], 10.0) == 19  # a line would say 0.01 s per read: 900
+    assert _reads_that_fit([(1, 1.0), (2, 0.9), (10, 1.5)], 3.0) == 20  # noise: the best past ratio
+    assert _reads_that_fit([(100, 5.0), (1000, 8.0)], 6.0) == 120  # a call of 1 000 reads does not fit: 100 do
+    assert _reads_that_fit([(100, 5.0)], 4.0) == 0  # nothing known to fit
 
+
+def test_chunks_never_outgrow_the_safe_bound(monkeypatch):
+    """With a sampler whose every call costs 1 s of setup plus 0.01 s per read (a fake clock),
+    no call may be expected to end after the limit by the past calls' seconds per read."""
+    import dimod
+
+    from solvers.base import Deadline
+    from solvers.dimod_adapters import SteepestDescentSolver
+
+    clock = _SteppingClock(0.0)
+    monkeypatch.setattr(Deadline, "clock", staticmethod(clock))
+    real = SteepestDescentSolver()._sampler()
+    sizes = []
+
+    class Timed(dimod.Sampler):
+        parameters = {"initial_states": [], "num_reads": [], "large_sparse_opt": []}
+        properties = {}
+
+        def sample(self, bqm, num_reads=1, **kwargs):
+            sizes.append(num_reads)
+            clock.now += 1.0 + 0.01 * num_reads
+            ends.append(clock.now)
+            return real.sample(bqm, num_reads=num_reads, **kwargs)
+
+    ends = []
+    monkeypatch.setattr(SteepestDescentSolver, "_sampler", lambda self: Timed())
+    monkeypatch.setattr(SteepestDescentSolver, "prior_cost", lambda self, problem: (0.0, 1.0))  # 1 s per read
+    monkeypatch.setattr(SteepestDescentSolver, "skip_time_limit", lambda self, problem, limit: (False, ""))
+    result = SteepestDescentSolver(num_reads=10**4).solve(random_problem(8, seed=0), time_limit=20.0, seed=0)
+    assert sizes[0] == 10  # the prior: as many reads as fit in half the limit
+    assert sum(sizes) == result.info["reads_done"] and result.status == "timeout"
+    assert max(ends) <= 20.0  # no call ends after the limit
+    assert result.info["reads_done"] > 1000 and sizes[:3] == sorted(sizes[:3])  # calls grow as the setup amortises
 
 def test_steepest_descent_does_not_start_a_read_that_cannot_fit(monkeypatch):
     from solvers.dimod_adapters import SteepestDescentSolver
 
+    from solvers.base import SolverSkipped
+
     monkeypatch.setattr(SteepestDescentSolver, "prior_cost", lambda self, problem: (1e9, 1e9))
+    with pytest.raises(SolverSkipped, match="one read"):  # declined up front, a priori
+        SteepestDescentSolver(num_reads=5).solve(random_problem(10, seed=2), time_limit=30.0, seed=0)
+    monkeypatch.setattr(SteepestDescentSolver, "skip_time_limit", lambda self, problem, limit: (False, ""))
     result = SteepestDescentSolver(num_reads=5).solve(random_problem(10, seed=2), time_limit=30.0, seed=0)
-    assert result.status == "timeout" and result.info["reads_done"] == 0
+    assert result.status == "timeout" and result.info["reads_done"] == 0  # and again before the first call
     assert "before one read" in result.info["reason"]
+
+
+def test_tabu_time_limit_keeps_the_untimed_reads(monkeypatch):
+    from solvers.base import Deadline
+    from solvers.dimod_adapters import TabuSolver
+
+    problem = random_problem(30, seed=4)
+    solver = TabuSolver(num_reads=12, num_restarts=1, coefficient_z_first=50, lower_bound_z=500)
+    untimed = solver.solve(problem, seed=2)
+    assert len(set(untimed.info["read_energies"])) >= 1 and untimed.info["reads_done"] == 12
+    monkeypatch.setattr(Deadline, "clock", staticmethod(_SteppingClock(0.25)))
+    timed = solver.solve(problem, time_limit=4.0, seed=2)
+    done = timed.info["reads_done"]
+    assert timed.status == "timeout" and 1 <= done < 12
+    assert timed.info["read_energies"] == untimed.info["read_energies"][:done]
+
+
+def test_tabu_converts_its_qubo_once_per_solve(monkeypatch):
+    from dwave.samplers import TabuSampler
+
+    from solvers.dimod_adapters import TabuSolver
+
+    calls = []
+    original = TabuSampler._bqm_to_tabu_qubo
+
+    def counting(bqm):
+        calls.append(1)
+        return original(bqm)
+
+    monkeypatch.setattr(TabuSampler, "_bqm_to_tabu_qubo", staticmethod(counting))
+    TabuSolver(num_reads=5, num_restarts=1, lower_bound_z=200).solve(random_problem(12, seed=1), seed=0)
+    assert len(calls) == 1
+
+
+def test_preset_starts_skip_the_energy_of_every_start(monkeypatch):
+    import dimod
+
+    from solvers.dimod_adapters import SteepestDescentSolver
+
+    problem = random_problem(25, seed=3)
+    expected = SteepestDescentSolver(num_reads=30).solve(problem, seed=1)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("initial states evaluated")
+
+    monkeypatch.setattr(dimod.SampleSet, "from_samples_bqm", staticmethod(refuse))
+    result = SteepestDescentSolver(num_reads=30).solve(problem, seed=1)
+    assert result.info["read_energies"] == expected.info["read_energies"]
+
+
+def test_setup_that_cannot_fit_is_a_time_limit_skip(monkeypatch):
+    """A-priori costs decide (no clock): the BQM build, the conversion and one read."""
+    import solvers.dimod_adapters as adapters
+    from solvers.base import SolverSkipped
+    from solvers.harness import run
+    from solvers.neal import NealSolver
+
+    problem = random_problem(100, seed=0)  # 4 950 couplings, 10⁴ dense entries
+    neal, tabu, descent = NealSolver(), adapters.TabuSolver(), adapters.SteepestDescentSolver()
+    for solver in (neal, tabu, descent):
+        assert solver.skip_time_limit(problem, 10.0) == (False, "")
+    assert tabu.skip_time_limit(problem, 1e-4)[0] and descent.skip_time_limit(problem, 1e-4)[0]
+    monkeypatch.setattr(adapters, "BQM_BUILD_RATE", 1e3)  # 10 s for this BQM
+    skipped, reason = neal.skip_time_limit(problem, 5.0)
+    assert skipped and "BQM build (~10 s)" in reason and "time limit of 5 s" in reason
+    assert not neal.skip_time_limit(problem, 20.0)[0]
+    result = run(neal, problem, time_limit=5.0, seed=0)
+    assert result.status == "skipped" and "BQM build" in result.info["reason"]
+    with pytest.raises(SolverSkipped, match="BQM build"):
+        neal.solve(problem, time_limit=5.0, seed=0)
+    assert neal.solve(problem, seed=0, ).status == "ok"  # no time limit: no such skip
+    monkeypatch.setattr(adapters, "BQM_BUILD_RATE", 1e7)
+    monkeypatch.setattr(adapters, "SAMPLER_CONVERSION_RATE", 1e3)  # 4.95 s
+    assert descent.skip_time_limit(problem, 4.0)[0] and not descent.skip_time_limit(problem, 6.0)[0]
+
+
+def test_neal_first_read_cost_uses_the_capped_sweeps():
+    from solvers.neal import HOT_UPDATE_RATE, NealSolver
+
+    problem = random_problem(100, seed=0)
+    solver = NealSolver(num_sweeps=1000)
+    assert solver.first_read_seconds(problem, 1e-3) == pytest.approx(10 * 4950 / HOT_UPDATE_RATE)  # 10 sweeps floor
+    assert solver.first_read_seconds(problem, 1e3) == pytest.approx(1000 * 4950 / HOT_UPDATE_RATE)

@@ -169,5 +169,5 @@ def test_preset_start_sampler_anneals_from_the_given_states():
     a = sampler.sample(bqm, num_reads=5, initial_states=(states, range(30)), **cold).record.sample
     b = sampler.sample(bqm, num_reads=5, initial_states=(-states, range(30)), **cold).record.sample
     assert not np.array_equal(a, b)
-    with pytest.raises(ValueError, match="one spin state per read"):
+    with pytest.raises(ValueError, match="one initial state per read"):
         sampler.parse_initial_states(bqm, initial_states=(states, range(30)), num_reads=4)

@@ -108,6 +108,8 @@ def run(args) -> int:
     solver = build_solver("solver", args.solver, params)  # unknown names, bad parameters: fail here, at once
     problem = load_problem(args.problem, index=args.index, method=args.method, eps=args.eps)
     skipped, reason = solver.skip(problem)
+    if not skipped and time_limit is not None and hasattr(solver, "skip_time_limit"):
+        skipped, reason = solver.skip_time_limit(problem, time_limit)
     if skipped:
         raise InputError(f"solver {args.solver!r} cannot solve this problem: {reason}")
     # The solver runs in a worker process: a hang is killed at the hard limit, a crash cannot
