@@ -18,6 +18,15 @@ pairs exactly. Above it, and for sparse Q, ARPACK's Lanczos (``scipy.sparse.lina
 the seed with a fixed iteration cap, so the work is fixed and the result the same under any
 load. Lanczos is not guaranteed to find the lowest eigenvalue, so that path reports no lower
 bound.
+
+**Time limit.** What follows the eigensolver — the roundings' energies, the polish, and the
+energy of the result that :meth:`Solver.solve` and the harness evaluate — costs matrix–vector
+passes too (51 roundings at n = 10⁴ dense: 1.4 s, twenty passes). The Lanczos iteration therefore
+stops while :data:`RESERVED_PASSES` passes (at the slowest pass measured) are left; the random
+roundings are evaluated in blocks, each only if it is expected to fit beside that reserve; the
+polish stops with the reserve for the final evaluations. :meth:`SpectralSolver.skip_time_limit`
+declines a run when even the reserve and one Lanczos pass cannot fit, a priori at
+:data:`MATVEC_RATE`.
 """
 
 from __future__ import annotations
@@ -32,7 +41,29 @@ from solvers.base import Deadline, Solver, SolverOutput
 from solvers.harness import canonical_minimizer
 from solvers.problem import IsingProblem
 
-__all__ = ["SpectralSolver", "greedy_descent"]
+__all__ = ["SpectralSolver", "greedy_descent", "MATVEC_RATE", "RESERVED_PASSES"]
+
+#: Stored entries of Q per second of one matrix–vector pass, a priori (for declining only): a
+#: dense pass at n = 10⁴ took 0.07 s at load 4 (1.5·10⁹/s); a busy machine is several times slower.
+MATVEC_RATE = 2e8
+
+#: Passes kept for after the eigensolver: the sign rounding's energy, the polish's local fields,
+#: and the result's energy in :meth:`Solver.solve` and in the harness.
+RESERVED_PASSES = 4
+
+#: Random roundings evaluated per block (a (block, n) × (n, n) product).
+ROUNDING_BLOCK = 8
+
+
+class _Reserve:
+    """``deadline`` expired ``seconds()`` early: what ``greedy_descent`` and the blocks check."""
+
+    def __init__(self, deadline: Deadline, seconds):
+        self.deadline, self.seconds = deadline, seconds
+
+    def expired(self) -> bool:
+        limit = self.deadline.time_limit
+        return limit is not None and self.deadline.elapsed() + self.seconds() >= limit
 
 
 def greedy_descent(problem: IsingProblem, spins, deadline: Deadline | None = None) -> tuple[np.ndarray, int]:
@@ -74,6 +105,18 @@ def greedy_descent(problem: IsingProblem, spins, deadline: Deadline | None = Non
         if deadline is not None and flips % 64 == 0 and deadline.expired():
             break
     return s.astype(np.int8), flips
+
+
+class _Passes:
+    """Count and slowest duration of the matrix–vector passes, on the deadline's clock."""
+
+    def __init__(self, deadline: Deadline | None):
+        self.clock = deadline.clock if deadline is not None else Deadline.clock
+        self.count, self.slowest = 0, 0.0
+
+    def record(self, seconds: float) -> None:
+        self.count += 1
+        self.slowest = max(self.slowest, seconds)
 
 
 class _OutOfTime(Exception):
@@ -122,12 +165,16 @@ class SpectralSolver(Solver):
             return True, "spectral with eigensolver='dense' needs a dense Q; this problem is sparse"
         return super().skip(problem)
 
-    def _lowest_pairs(self, problem: IsingProblem, k: int, seed: int, deadline: Deadline | None = None):
+    def _lowest_pairs(self, problem: IsingProblem, k: int, seed: int, deadline: Deadline | None = None,
+                      passes: "_Passes | None" = None):
         """(k,) eigenvalues and (m, k) eigenvectors of the (homogenised) coupling matrix.
 
-        On the Lanczos path an expired ``deadline`` stops the iteration: then the eigenvalues
-        are NaN and the vector is the last Krylov vector (valid spins, no eigenvector).
+        On the Lanczos path the iteration stops when only the reserve for what follows
+        (:data:`RESERVED_PASSES` × the slowest pass in ``passes``) is left before ``deadline``
+        (never before the first pass): then the eigenvalues are NaN and the vector is the last
+        Krylov vector (valid spins, no eigenvector).
         """
+        passes = passes if passes is not None else _Passes(deadline)
         n, linear = problem.n, problem.has_linear
         m = n + 1 if linear else n
         if not self.uses_lanczos(problem):
@@ -145,17 +192,21 @@ class SpectralSolver(Solver):
         Q, d, half_h = problem.Q, problem.diagonal(), 0.5 * problem.h
 
         last = {}
+        reserve = _Reserve(deadline, lambda: RESERVED_PASSES * passes.slowest) if deadline is not None else None
 
         def matvec(x):
             x = np.asarray(x, dtype=np.float64).reshape(-1)
-            if deadline is not None and deadline.expired():
+            if reserve is not None and passes.count and reserve.expired():
                 last["x"] = x.copy()
                 raise _OutOfTime
+            start = passes.clock()
             if not linear:
-                return Q @ x - d * x
-            y = np.empty(m)
-            y[0] = half_h @ x[1:]
-            y[1:] = Q @ x[1:] - d * x[1:] + half_h * x[0]
+                y = Q @ x - d * x
+            else:
+                y = np.empty(m)
+                y[0] = half_h @ x[1:]
+                y[1:] = Q @ x[1:] - d * x[1:] + half_h * x[0]
+            passes.record(passes.clock() - start)
             return y
 
         operator = scipy.sparse.linalg.LinearOperator((m, m), matvec=matvec, dtype=np.float64)
@@ -176,23 +227,65 @@ class SpectralSolver(Solver):
         order = np.argsort(values)
         return values[order], vectors[:, order]
 
+    def pass_seconds(self, problem: IsingProblem) -> float:
+        """A-priori seconds of one matrix–vector pass (stored entries at :data:`MATVEC_RATE`)."""
+        entries = float(problem.nnz) if problem.is_sparse else float(problem.n) ** 2
+        return entries / MATVEC_RATE
+
+    def skip_time_limit(self, problem: IsingProblem, time_limit: float) -> tuple[bool, str]:
+        """Decline when one Lanczos pass and the reserve after it (:data:`RESERVED_PASSES`) are
+        not expected to fit in ``time_limit`` (a priori, at :data:`MATVEC_RATE`). The dense
+        eigensolver is not timed: it runs up to ``dense_max_n`` spins only."""
+        if not self.uses_lanczos(problem):
+            return False, ""
+        seconds = (1 + RESERVED_PASSES) * self.pass_seconds(problem)
+        if seconds <= time_limit:
+            return False, ""
+        return True, (f"spectral: one Lanczos matrix-vector pass and the {RESERVED_PASSES} kept for the roundings and "
+                      f"the result's energy are expected to take ~{seconds:.3g} s on n = {problem.n} "
+                      f"({problem.nnz} stored entries at {MATVEC_RATE:.3g}/s), more than the time limit of "
+                      f"{time_limit:g} s")
+
+    def _planned_roundings(self, num_vectors: int) -> int:
+        return 1 + (self.num_samples if num_vectors > 1 else 0)
+
+    def _roundings(self, problem: IsingProblem, vectors, seed: int, deadline: Deadline, passes: _Passes):
+        """The sign rounding and, in blocks while time allows, the random ones; with energies.
+
+        The random directions are drawn all at once from the seed, so the roundings evaluated
+        are the first ones of the untimed run. A block starts only when it is expected to end
+        (at the slowest block so far, or the block size × one pass) with the reserve left.
+        """
+        candidates = _signs(vectors[:, :1]).T  # (1, n)
+        energies = problem.energies(candidates)
+        if vectors.shape[1] < 2 or not self.num_samples:
+            return candidates, energies
+        directions = np.random.default_rng(seed).standard_normal((vectors.shape[1], self.num_samples))  # (k, r)
+        blocks, values = [candidates], [energies]
+        slowest = ROUNDING_BLOCK * passes.slowest
+        for start in range(0, self.num_samples, ROUNDING_BLOCK):
+            if _Reserve(deadline, lambda: slowest + (RESERVED_PASSES - 1) * passes.slowest).expired():
+                break
+            began = deadline.elapsed()
+            block = _signs(vectors @ directions[:, start : start + ROUNDING_BLOCK]).T  # (b, n)
+            blocks.append(block)
+            values.append(problem.energies(block))
+            slowest = max(slowest, deadline.elapsed() - began)
+        return np.concatenate(blocks), np.concatenate(values)
+
     def _solve(self, problem: IsingProblem, *, seed: int, deadline: Deadline) -> SolverOutput:
         n = problem.n
         linear = problem.has_linear
         m = n + 1 if linear else n
         k = min(self.num_vectors, m)
         lanczos = self.uses_lanczos(problem)
-        values, vectors = self._lowest_pairs(problem, k, seed, deadline)  # (k,), (m, k)
+        passes = _Passes(deadline)
+        values, vectors = self._lowest_pairs(problem, k, seed, deadline, passes)  # (k,), (m, k)
         if linear:
             vectors = vectors * np.where(vectors[0] < 0.0, -1.0, 1.0)  # orient so s₀ = +1
             vectors = vectors[1:]
-        candidates = [_signs(vectors[:, 0])]
-        if vectors.shape[1] > 1 and self.num_samples:
-            rng = np.random.default_rng(seed)
-            directions = rng.standard_normal((vectors.shape[1], self.num_samples))  # (k, samples)
-            candidates.extend(_signs(vectors @ directions).T)
-        S = np.array(candidates)  # (samples, n)
-        energies = problem.energies(S)
+        S, energies = self._roundings(problem, vectors, seed, deadline, passes)  # (r, n), (r,)
+        cut = bool(np.isnan(values[0])) or len(S) < self._planned_roundings(vectors.shape[1])
         best = canonical_minimizer(problem, S, energies)
         spins = S[best]
         trace = [(deadline.elapsed(), float(energies[best]))]
@@ -206,10 +299,13 @@ class SpectralSolver(Solver):
             lower_bound = problem.trace() + problem.offset + m * float(values[0])
             lower_bound -= 1e-9 * max(1.0, problem.energy_scale)  # eigh's rounding
         if self.polish:
-            spins, flips = greedy_descent(problem, spins, deadline)
+            # the result's energy is evaluated twice after this (solve and the harness)
+            polish_reserve = _Reserve(deadline, lambda: 2 * passes.slowest)
+            spins, flips = greedy_descent(problem, spins, polish_reserve)
+            cut = cut or polish_reserve.expired()
             after = problem.energy(spins)
             info.update(energy_after_polish=after, polish_flips=flips)
             if after < trace[-1][1]:
                 trace.append((deadline.elapsed(), after))
-        status = "timeout" if deadline.expired() else "ok"
+        status = "timeout" if cut or deadline.expired() else "ok"
         return SolverOutput(spins, status, False, lower_bound, trace, info)

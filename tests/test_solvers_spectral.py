@@ -129,3 +129,60 @@ def test_lanczos_stops_at_the_time_limit(monkeypatch):
     result = SpectralSolver(eigensolver="lanczos").solve(problem, time_limit=2.0, seed=0)
     assert result.status == "timeout" and "Lanczos" in result.info["reason"]
     assert result.energy == pytest.approx(problem.energy(result.spins))
+
+
+class _Ticks:
+    """A fake clock advancing one second per reading."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        self.now += 1.0
+        return self.now
+
+
+def test_lanczos_keeps_the_reserve_for_roundings_and_the_result(monkeypatch):
+    from solvers.base import Deadline
+    from solvers.spectral import RESERVED_PASSES
+
+    ticks = _Ticks()
+    monkeypatch.setattr(Deadline, "clock", staticmethod(ticks))
+    problem = random_problem(200, seed=16, linear=False)
+    solver = SpectralSolver(eigensolver="lanczos", num_vectors=3, num_samples=40, polish=True)
+    result = solver.solve(problem, time_limit=20.0, seed=0)
+    # each pass is measured as one tick: the iteration ends with ≥ RESERVED_PASSES ticks left
+    assert result.status == "timeout" and "Lanczos" in result.info["reason"]
+    assert result.info["roundings"] == 1  # no block of random roundings is expected to fit beside the reserve
+    assert result.energy == pytest.approx(problem.energy(result.spins))
+    untimed = solver.solve(problem, seed=0)
+    assert untimed.info["roundings"] == 41 and untimed.status == "ok"
+    assert RESERVED_PASSES >= 3
+
+
+def test_rounding_blocks_are_a_prefix_of_the_untimed_roundings(monkeypatch):
+    """The dense eigensolver makes no pass; each block costs one tick of a fake clock."""
+    from solvers import spectral
+    from solvers.base import Deadline
+
+    problem = random_problem(40, seed=17)
+    solver = SpectralSolver(num_vectors=3, num_samples=40)
+    untimed = solver.solve(problem, seed=3)
+    ticks = _Ticks()
+    monkeypatch.setattr(Deadline, "clock", staticmethod(ticks))
+    timed = solver.solve(problem, time_limit=6.0, seed=3)
+    done = timed.info["roundings"]
+    assert 1 < done < 41 and (done - 1) % spectral.ROUNDING_BLOCK == 0
+    assert timed.energy >= untimed.energy - 1e-12
+
+
+def test_spectral_declines_when_one_pass_and_the_reserve_cannot_fit():
+    from solvers.spectral import MATVEC_RATE, RESERVED_PASSES
+
+    problem = random_problem(300, seed=1)
+    solver = SpectralSolver(eigensolver="lanczos")
+    seconds = (1 + RESERVED_PASSES) * 300**2 / MATVEC_RATE
+    skipped, reason = solver.skip_time_limit(problem, 0.5 * seconds)
+    assert skipped and "Lanczos" in reason and "time limit" in reason
+    assert solver.skip_time_limit(problem, 2 * seconds) == (False, "")
+    assert SpectralSolver().skip_time_limit(problem, 1e-9) == (False, "")  # the dense path is not declined
