@@ -36,12 +36,17 @@ from solvers.base import Deadline, Solver, SolverOutput
 from solvers.memory import InsufficientMemory, format_bytes, require_memory
 from solvers.problem import IsingProblem
 
-__all__ = ["CPSATSolver", "binary_form", "integer_scaling", "BYTES_PER_PRODUCT"]
+__all__ = ["CPSATSolver", "binary_form", "integer_scaling", "BYTES_PER_PRODUCT", "BUILD_RATE"]
 
 #: Memory of one product term in the model and in CP-SAT's presolved copies (a Boolean, one or
 #: two constraints, an objective term, and their LP rows at linearization level 2); measured
 #: order of magnitude, used to decline models that cannot fit.
 BYTES_PER_PRODUCT = 1000
+
+#: Product terms per second of the model build, optimistic (twice the ~2·10⁴/s measured): the
+#: build is interrupted when its projection overruns the limit, so a run is declined a priori
+#: (:meth:`CPSATSolver.skip_time_limit`) only when even this rate cannot build the model in time.
+BUILD_RATE = 4e4
 
 
 def binary_form(problem: IsingProblem):
@@ -205,6 +210,15 @@ class CPSATSolver(Solver):
             return True, str(exc)
         return False, ""
 
+    def skip_time_limit(self, problem: IsingProblem, time_limit: float) -> tuple[bool, str]:
+        """Decline when the model's product terms cannot be built in ``time_limit`` even at the
+        optimistic :data:`BUILD_RATE` (CP-SAT would report NOT_STARTED)."""
+        products = self.count_products(problem)
+        if products / BUILD_RATE <= time_limit:
+            return False, ""
+        return True, (f"cpsat: building the model's {products} product terms takes at least "
+                      f"~{products / BUILD_RATE:.3g} s (at {BUILD_RATE:.3g}/s), more than the time limit of {time_limit:g} s")
+
     def warm_up(self) -> None:
         self.solve(IsingProblem(np.array([[0.0, 1.0], [1.0, 0.0]])), seed=0)
 
@@ -254,7 +268,8 @@ class CPSATSolver(Solver):
                 projected = (deadline.elapsed() - build_start) * len(A) / (t + 1)
                 if build_start + projected >= deadline.time_limit:
                     info = {"cp_sat_status": "NOT_STARTED", "reason": "the time limit ends before the model is built"}
-                    return SolverOutput(fallback.copy(), "timeout", False, None, [], info)
+                    trace = [(deadline.elapsed(), problem.energy(fallback))]  # what is returned, held from the start
+                    return SolverOutput(fallback.copy(), "timeout", False, None, trace, info)
         if self.hint is not None:
             for i in range(n):
                 model.add_hint(x[i], int(hint_x[i]))
@@ -280,10 +295,17 @@ class CPSATSolver(Solver):
         info = {"cp_sat_status": status_name, "deterministic_time": solver.deterministic_time,
                 "timing": {"build_seconds": build_seconds, "solve_seconds": solve_seconds}, "scale": S, "rounding_error_bound": delta, "fixed_spin": symmetric,
                 "exact_coefficients": delta == 0.0, "num_products": len(A)}
+        trace = progress.trace
         if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             spins = np.array([2 * int(solver.boolean_value(v)) - 1 for v in x], dtype=np.int8)
+            energy = problem.energy(spins)
+            if not trace or energy < trace[-1][1]:  # a final solution the callback did not see
+                trace.append((deadline.elapsed(), energy))
         else:
             spins = fallback.copy()
+            # No solution found: the fallback (hint or all −1) is returned, and was held from the
+            # moment the model was built; without this point the trace would be empty.
+            trace = [(build_seconds, problem.energy(spins))]
         lower_bound = None
         bound = solver.best_objective_bound
         if status in (cp_model.OPTIMAL, cp_model.FEASIBLE) and math.isfinite(bound):
@@ -293,4 +315,4 @@ class CPSATSolver(Solver):
             info["gap"] = energy - lower_bound
             info["relative_gap"] = info["gap"] / max(1.0, abs(energy))
         optimal = status == cp_model.OPTIMAL
-        return SolverOutput(spins, "ok" if optimal else "timeout", optimal, lower_bound, progress.trace, info)
+        return SolverOutput(spins, "ok" if optimal else "timeout", optimal, lower_bound, trace, info)

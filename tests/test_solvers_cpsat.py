@@ -120,3 +120,38 @@ def test_declines_models_beyond_max_products():
     assert not CPSATSolver().skip(problem)[0]
     sparse = sparsify(problem, 10.0)  # every coupling dropped
     assert CPSATSolver().skip(sparse)[0]  # cpsat needs a dense Q
+
+
+def test_trace_holds_the_improving_incumbents_down_to_the_result():
+    problem = random_problem(24, seed=7)
+    result = CPSATSolver().solve(problem, time_limit=30.0, seed=0)
+    times = [t for t, _ in result.trace]
+    energies = [e for _, e in result.trace]
+    assert len(result.trace) >= 1 and times == sorted(times)
+    assert all(a > b for a, b in zip(energies, energies[1:]))  # improving only
+    assert energies[-1] == pytest.approx(result.energy, abs=1e-12)
+
+
+def test_trace_without_any_solution_holds_the_fallback(monkeypatch):
+    from ortools.sat.python import cp_model
+
+    original = cp_model.CpSolver.solve
+
+    def presolve_only(self, model, callback=None):
+        self.parameters.stop_after_presolve = True  # CP-SAT stops before any solution: UNKNOWN
+        return original(self, model, callback)
+
+    monkeypatch.setattr(cp_model.CpSolver, "solve", presolve_only)
+    problem = random_problem(10, seed=8)
+    result = CPSATSolver().solve(problem, time_limit=5.0, seed=0)
+    assert result.info["cp_sat_status"] == "UNKNOWN" and result.status == "timeout" and len(result.trace) == 1
+    assert result.trace[0][1] == pytest.approx(result.energy)
+
+
+def test_a_model_that_cannot_be_built_in_time_is_declined():
+    from solvers.cpsat import BUILD_RATE
+
+    problem = random_problem(40, seed=1)  # 780 products
+    skipped, reason = CPSATSolver().skip_time_limit(problem, 0.5 * 780 / BUILD_RATE)
+    assert skipped and "780 product terms" in reason
+    assert CPSATSolver().skip_time_limit(problem, 2 * 780 / BUILD_RATE) == (False, "")
