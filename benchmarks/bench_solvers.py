@@ -13,8 +13,9 @@ Sections (all by default):
   against its raw sampler's ``sample`` on the same, prebuilt BQM with the same parameters;
   interleaved runs, median of 5, on bqp250.1 and a dense Gaussian n = 1000 (issue 10 §7).
 - ``scale``: every built-in solver on dense Gaussian problems of n = 1 000, 3 000, 10 000 and
-  20 000 under a time limit: wall time, status or skip reason, energy, time per sweep / read,
-  time to within 1 % of the best energy any solver found (issue 13 §3).
+  20 000 (or the energy files of ``--scale-files``, e.g. assembled soup3d tori) under a time
+  limit: wall time, status or skip reason, energy, time per sweep / read / matrix-vector pass,
+  time to within 1 % of the best energy any solver found and to that energy (issue 13 §3).
 - ``files``: energy-file write and read times, the old compressed writer against the current
   one, n = 4 000 and 12 000 dense and a sparsified copy (issue 13 §2).
 - ``references`` (issue 12): gurobi vs cpsat time to proof on bqp50/bqp100 and dense geometric
@@ -315,12 +316,52 @@ def dense_gaussian(n: int, seed: int):
 def _scale_solvers():
     from solvers.dimod_adapters import SteepestDescentSolver, TabuSolver
 
+    from solvers.rank2 import Rank2Solver
+
     return [ExhaustiveSolver(), SpectralSolver(), SpectralSolver(polish=True), NealSolver(num_reads=100),
-            TabuSolver(), SteepestDescentSolver(), CPSATSolver()]
+            TabuSolver(), SteepestDescentSolver(), CPSATSolver(), Rank2Solver()]
 
 
-def _time_to_target(result, target: float, tolerance: float) -> float:
-    goal = target + tolerance * max(1.0, abs(target))
+def _scale_problems(args):
+    """(label, problem factory) per size: energy files given by --scale-files (e.g. assembled
+    soup3d tori), else dense Gaussian problems of --scale-sizes."""
+    if args.scale_files:
+        from qubo_bench.problems import load_problem
+
+        return [(str(path), lambda path=path: load_problem(path)) for path in args.scale_files]
+    return [(f"dense Gaussian n = {n}", lambda n=n: dense_gaussian(n, seed=n)) for n in args.scale_sizes]
+
+
+def _per_unit(solver, result) -> str:
+    """Time per sweep (neal), per read (tabu, steepest descent), per matrix-vector pass (spectral)."""
+    info = result.info
+    if result.status == "skipped":
+        return info["reason"]
+    if "error" in info:
+        return info["error"]
+    build = info.get("timing", {}).get("bqm_seconds", 0.0)
+    if isinstance(solver, NealSolver) and info.get("reads_done"):
+        sweeps = info["reads_done"] * info["num_sweeps"]
+        return (f"{info['reads_done']} reads of {info['num_sweeps']} sweeps, "
+                f"{1e3 * (result.wall_time - build) / sweeps:.3f} ms/sweep (setup included), BQM {build:.2f} s")
+    if info.get("reads_done"):
+        return f"{info['reads_done']} reads, {(result.wall_time - build) / info['reads_done']:.3f} s/read, BQM {build:.2f} s"
+    if "eigensolver" in info:
+        return (f"eigensolver {info['eigensolver']}, {info.get('matvecs', 0)} matvecs (slowest "
+                f"{1e3 * info.get('slowest_matvec_seconds', 0.0):.1f} ms), {info['roundings']} roundings, "
+                f"polish flips {info.get('polish_flips', 0)}")
+    if "restarts_done" in info:
+        return f"{info['restarts_done']} restarts"
+    if "cp_sat_status" in info:
+        return f"CP-SAT {info['cp_sat_status']}, {len(result.trace)} incumbents"
+    return ""
+
+
+def _trace_time_to_target(result, target: float, tolerance: float, scale: float = 1.0) -> float:
+    """First trace time within ``tolerance`` × max(|target|, scale, 1) of ``target`` (the final
+    energy at the wall time when the trace misses it); NaN if never. Geometric optima are ≈ 0,
+    so the tolerance is relative to the energy scale there."""
+    goal = target + tolerance * max(1.0, abs(target), scale)
     hits = [t for t, energy in result.trace if energy <= goal]
     if hits:
         return float(min(hits))
@@ -331,45 +372,35 @@ def bench_scale(args) -> None:
     import gc
 
     rows = []
-    for n in args.scale_sizes:
-        header(f"every built-in solver, dense Gaussian n = {n}, time limit {args.scale_limit:g} s")
+    for title, make in _scale_problems(args):
+        header(f"every built-in solver, {title}, time limit {args.scale_limit:g} s")
         try:
-            problem = dense_gaussian(n, seed=n)
+            problem = make()
         except ValueError as exc:  # InsufficientMemory
-            print(f"n = {n}: {exc}")
+            print(f"{title}: {exc}")
             continue
+        n = problem.n
         results = []
         for solver in _scale_solvers():
             solver.warm_up()
             result = run(solver, problem, time_limit=args.scale_limit, seed=0)
             results.append((solver, result))
-            extra = ""
-            if result.status == "skipped":
-                extra = result.info["reason"]
-            elif isinstance(solver, NealSolver) and result.info.get("reads_done"):
-                sweeps = result.info["reads_done"] * solver.sweeps_for(problem)
-                extra = (f"{result.info['reads_done']} reads, {1e3 * (result.wall_time - result.info['timing']['bqm_seconds']) / sweeps:.3f}"
-                         f" ms/sweep, BQM {result.info['timing']['bqm_seconds']:.2f} s")
-            elif result.info.get("reads_done"):
-                extra = (f"{result.info['reads_done']} reads, {(result.wall_time - result.info['timing']['bqm_seconds']) / result.info['reads_done']:.3f}"
-                         f" s/read, BQM {result.info['timing']['bqm_seconds']:.2f} s")
-            elif "eigensolver" in result.info:
-                extra = f"eigensolver {result.info['eigensolver']}, polish flips {result.info.get('polish_flips', 0)}"
-            elif "error" in result.info:
-                extra = result.info["error"]
-            print(f"  {solver.label:22s} {result.status:8s} {result.wall_time:8.2f} s  E = {result.energy:14.2f}  {extra}",
-                  flush=True)
+            print(f"  {solver.label:22s} {result.status:8s} {result.wall_time:8.2f} s  E = {result.energy:14.6g}  "
+                  f"{_per_unit(solver, result)}", flush=True)
             gc.collect()
         energies = [r.energy for _, r in results if r.status in ("ok", "timeout")]
         target = min(energies) if energies else math.nan
         for solver, result in results:
-            ttt = _time_to_target(result, target, 0.01) if result.status in ("ok", "timeout") else math.nan
-            rows.append({"n": n, "solver": solver.label, "status": result.status, "wall_time": result.wall_time,
-                         "energy": result.energy, "time_to_1pct": ttt, "reason": result.info.get("reason"),
-                         "reads_done": result.info.get("reads_done"), "bqm_seconds": result.info.get("timing", {}).get("bqm_seconds"),
-                         "load": load()})
-        print(f"  best energy {target:.2f}; time to within 1 %: " + ", ".join(
-            f"{r['solver']} {r['time_to_1pct']:.2f} s" for r in rows if r["n"] == n and math.isfinite(r["time_to_1pct"])))
+            done = result.status in ("ok", "timeout")
+            ttt = _trace_time_to_target(result, target, 0.01, problem.energy_scale) if done else math.nan
+            best = _trace_time_to_target(result, target, 1e-9, problem.energy_scale) if done else math.nan
+            rows.append({"problem": title, "n": n, "solver": solver.label, "status": result.status,
+                         "wall_time": result.wall_time, "energy": result.energy, "time_to_1pct": ttt,
+                         "time_to_best": best, "per_unit": _per_unit(solver, result), "reason": result.info.get("reason"),
+                         "reads_done": result.info.get("reads_done"),
+                         "bqm_seconds": result.info.get("timing", {}).get("bqm_seconds"), "load": load()})
+        print(f"  best energy {target:.6g}; time to within 1 % (of max(|E*|, energy scale)): " + ", ".join(
+            f"{r['solver']} {r['time_to_1pct']:.2f} s" for r in rows if r["problem"] == title and math.isfinite(r["time_to_1pct"])))
         del problem, results
         gc.collect()
     RESULTS["scale"] = rows
@@ -440,6 +471,8 @@ def main(argv=None) -> int:
     parser.add_argument("--wrapper-limit", type=float, default=60.0)
     parser.add_argument("--scale-sizes", type=int, nargs="+", default=[1000, 3000, 10000, 20000])
     parser.add_argument("--scale-limit", type=float, default=60.0)
+    parser.add_argument("--scale-files", type=Path, nargs="*", default=[],
+                        help="scale: energy files to use instead of dense Gaussian problems (e.g. assembled soup3d tori)")
     parser.add_argument("--file-sizes", type=int, nargs="+", default=[4000, 12000])
     parser.add_argument("--file-repeats", type=int, default=3)
     parser.add_argument("--old-file-repeats", type=int, default=3, help="repeats of the slow old writer")

@@ -290,7 +290,8 @@ class SpectralSolver(Solver):
         spins = S[best]
         trace = [(deadline.elapsed(), float(energies[best]))]
         info = {"eigenvalues": [] if np.isnan(values[0]) else np.asarray(values).tolist(), "roundings": len(S),
-                "energy_before_polish": float(energies[best]), "eigensolver": "lanczos" if lanczos else "dense"}
+                "energy_before_polish": float(energies[best]), "eigensolver": "lanczos" if lanczos else "dense",
+                "matvecs": passes.count, "slowest_matvec_seconds": passes.slowest}
         lower_bound = None
         if np.isnan(values[0]):
             info["reason"] = "the time limit ended the Lanczos iteration: spins from its last vector"

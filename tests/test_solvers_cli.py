@@ -93,6 +93,14 @@ def test_exhaustive_refusal_is_one_line(tmp_path, capsys):
     assert "refuses n = 40 > max_n = 36" in capsys.readouterr().err
 
 
+def test_time_limit_decline_is_one_line(tmp_path, capsys):
+    formats.write_energy_npz(tmp_path / "p.npz", random_problem(300, seed=3))
+    args = ["solve", str(tmp_path / "p.npz"), "--solver", "spectral", "--param", "eigensolver=lanczos"]
+    assert main([*args, "--time-limit", "1e-6"]) == 2  # one matrix-vector pass and the reserve cannot fit
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "Lanczos" in err and "time limit of 1e-06 s" in err
+
+
 def test_geometry_options_only_for_geometry(files):
     _, paths = files
     with pytest.raises(InputError, match="geometry only"):
