@@ -6,7 +6,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
@@ -14,6 +13,7 @@ from qubo_bench import scoring
 from qubo_bench.report import certificate_tables, curves, tables
 from qubo_bench.report.figures import write_curve
 from qubo_bench.report.writers import short_labels, to_markdown, write_table
+from qubo_bench.values import is_missing
 
 __all__ = ["Results", "load_results", "build_report", "CURVE_FUNCTIONS"]
 
@@ -85,9 +85,8 @@ def _summary_lines(results: Results, summary_rows) -> list:
     ]
     wrong = {}
     for row in summary_rows:
-        value = row.get("argmin_wrong")
-        if value is not None and not math.isnan(value):
-            wrong[row["family"]] = value
+        if not is_missing(row.get("argmin_wrong")):
+            wrong[row["family"]] = row["argmin_wrong"]
     if wrong:
         bad = [f"{fam} ({share:.0%})" for fam, share in sorted(wrong.items()) if share > 0]
         good = [fam for fam, share in sorted(wrong.items()) if share == 0]
@@ -102,7 +101,7 @@ def _summary_lines(results: Results, summary_rows) -> list:
     shown = short_labels(kinds)
     by_solver = {}
     for row in summary_rows:
-        if row.get("success_rate") is not None and not math.isnan(row["success_rate"]):
+        if not is_missing(row.get("success_rate")):
             by_solver.setdefault(row["solver"], []).append(row["success_rate"])
     for kind, what in (("solver", "QUBO solvers"), ("orienter", "orienters (their output scored on the energy)")):
         ranked = sorted(((s, v) for s, v in by_solver.items() if kinds.get(s, "solver") == kind),
@@ -113,7 +112,7 @@ def _summary_lines(results: Results, summary_rows) -> list:
     best = {}
     for row in summary_rows:
         accuracy = row.get("accuracy")
-        if accuracy is not None and not math.isnan(accuracy):
+        if not is_missing(accuracy):
             if row["family"] not in best or accuracy > best[row["family"]][1]:
                 best[row["family"]] = (row["solver"], accuracy)
     if best:

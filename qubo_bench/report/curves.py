@@ -13,6 +13,7 @@ from collections import defaultdict
 import numpy as np
 
 from qubo_bench.report.curves_data import Curve, Series
+from qubo_bench.values import is_missing
 
 __all__ = [
     "solver_rows",
@@ -28,10 +29,25 @@ __all__ = [
 #: At most this many distinct sizes are plotted point by point; beyond it sizes are binned.
 MAX_SIZE_POINTS = 12
 
+#: The x axis of the figures against problem size.
+SIZE_AXIS = {"xlabel": "n (patches = spins)", "xscale": "log"}
+#: The x axis of the figures against the relative optimality gap (linear below 1e-6).
+GAP_AXIS = {"xlabel": "relative gap (E − E*)/|E*|", "xscale": "symlog"}
+
 
 def solver_rows(pair_rows):
     """The rows of QUBO solvers only (orienters have no energy and no TTS)."""
     return [r for r in pair_rows if r.get("kind", "solver") == "solver"]
+
+
+def _present_by_solver(records, *columns) -> dict:
+    """Per solver label: the tuples of ``columns`` of the records in which no value is missing."""
+    per_solver = defaultdict(list)
+    for record in records:
+        values = tuple(record.get(column) for column in columns)
+        if not any(is_missing(v) for v in values):
+            per_solver[record["solver"]].append(values)
+    return per_solver
 
 
 def _finite(values):
@@ -61,7 +77,7 @@ def performance_profile(pair_rows, *, measure="tts99") -> Curve:
     by_instance = defaultdict(dict)
     for row in rows:
         value = row.get(measure)
-        by_instance[row["instance_key"]][row["solver"]] = math.inf if value is None or math.isnan(value) else value
+        by_instance[row["instance_key"]][row["solver"]] = math.inf if is_missing(value) else value
     solvers = sorted({row["solver"] for row in rows})
     ratios = defaultdict(list)
     for values in by_instance.values():
@@ -118,9 +134,10 @@ def n_bins(sizes, max_points=MAX_SIZE_POINTS):
     return centers, {float(n): remap[b] for n, b in zip(distinct, index)}
 
 
-def _median_by_size(rows, key, lo_key=None, hi_key=None):
-    """Per solver: the median of ``key`` (and of the band columns) over the instances of each size bin."""
-    rows = [r for r in rows if r.get("n") is not None]
+def _median_by_size(pair_rows, key, lo_key=None, hi_key=None):
+    """Per QUBO solver: the median of ``key`` (and of the band columns) over the instances of each size
+    bin, leaving out the rows where ``key`` is missing."""
+    rows = [r for r in solver_rows(pair_rows) if r.get("n") is not None and not is_missing(r.get(key))]
     centers, which = n_bins(r["n"] for r in rows)
     per_solver = defaultdict(lambda: defaultdict(list))
     for row in rows:
@@ -142,15 +159,13 @@ def tts_vs_n(pair_rows) -> Curve:
     95 % bootstrap interval endpoints. Sizes where the median is infinite (the optimum was not
     reached in most instances) leave a gap in the line.
     """
-    rows = [r for r in solver_rows(pair_rows) if r.get("tts99") is not None and not math.isnan(r["tts99"])]
     return Curve(
         name="tts_vs_n",
         title="Time to solution (99 %) against problem size",
-        xlabel="n (patches = spins)",
         ylabel="TTS99 [s]",
-        series=_median_by_size(rows, "tts99", "tts99_low", "tts99_high"),
-        xscale="log",
+        series=_median_by_size(pair_rows, "tts99", "tts99_low", "tts99_high"),
         yscale="log",
+        **SIZE_AXIS,
         note="Median over instances of each size; band: median of the per-instance 95 % bootstrap "
              "intervals, clipped at the top where unbounded (p = 0 in some resamples). Gaps: TTS99 = ∞.",
     )
@@ -158,29 +173,20 @@ def tts_vs_n(pair_rows) -> Curve:
 
 def success_vs_n(pair_rows) -> Curve:
     """Success probability (share of runs reaching E*) against n, per solver (median over instances)."""
-    rows = [r for r in solver_rows(pair_rows) if r.get("success_probability") is not None
-            and not math.isnan(r["success_probability"])]
     return Curve(
         name="success_vs_n",
         title="Success probability against problem size",
-        xlabel="n (patches = spins)",
         ylabel="P(run reaches E*)",
-        series=_median_by_size(rows, "success_probability"),
-        xscale="log",
+        series=_median_by_size(pair_rows, "success_probability"),
         ylim=(-0.03, 1.03),
+        **SIZE_AXIS,
         note="Median over the instances of each size of the share of runs with E ≤ E* + tolerance.",
     )
 
 
 def gap_distribution(scored_runs) -> Curve:
     """Empirical distribution function of the relative optimality gap, per solver, over all runs."""
-    per_solver = defaultdict(list)
-    for run in scored_runs:
-        if run.get("kind", "solver") != "solver":
-            continue
-        gap = run.get("gap")
-        if gap is not None and not math.isnan(gap):
-            per_solver[run["solver"]].append(gap)
+    per_solver = {s: [g for g, in gaps] for s, gaps in _present_by_solver(solver_rows(scored_runs), "gap").items()}
     series = []
     # Every distribution is drawn out to the largest gap of any solver, so that a solver whose runs
     # all have gap 0 shows as a line at 1 rather than a single point.
@@ -195,34 +201,27 @@ def gap_distribution(scored_runs) -> Curve:
     return Curve(
         name="gap_distribution",
         title="Distribution of the optimality gap over runs",
-        xlabel="relative gap (E − E*)/|E*|",
         ylabel="share of runs with gap ≤ x",
         series=series,
         kind="step",
-        xscale="symlog",
         ylim=(0.0, 1.02),
+        **GAP_AXIS,
         note="Runs without a solution (hard timeouts, errors) are left out. x-axis linear below 1e-6.",
     )
 
 
 def accuracy_vs_gap(scored_runs) -> Curve:
     """Ground-truth accuracy (as output) against the relative energy gap, one point per run."""
-    per_solver = defaultdict(list)
-    for run in scored_runs:
-        gap, acc = run.get("gap"), run.get("accuracy")
-        if gap is None or acc is None or math.isnan(gap) or math.isnan(acc):
-            continue
-        per_solver[run["solver"]].append((gap, acc))
+    per_solver = _present_by_solver(scored_runs, "gap", "accuracy")
     series = [Series(s, [g for g, _ in pts], [a for _, a in pts]) for s, pts in sorted(per_solver.items())]
     return Curve(
         name="accuracy_vs_gap",
         title="Ground-truth accuracy against the energy gap",
-        xlabel="relative gap (E − E*)/|E*|",
         ylabel="area-weighted accuracy (sign by w)",
         series=series,
         kind="scatter",
-        xscale="symlog",
         ylim=(-0.03, 1.03),
+        **GAP_AXIS,
         note="One point per run on instances with ground truth. Accuracy < 1 at gap 0 is the energy's "
              "own error (argmin E ≠ truth).",
     )

@@ -15,7 +15,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 from qubo_bench.report.curves_data import Curve
 from qubo_bench.report.writers import Column, Table, short_labels, write_table
 
-__all__ = ["new_figure", "draw_curve", "save_figure", "write_curve", "series_colors"]
+__all__ = ["new_figure", "draw_curve", "finish_axes", "save_figure", "write_curve", "series_colors"]
 
 # One colour per label, stable across figures (tab10, colour-blind friendlier than the default cycle
 # only in its order; markers make series distinguishable in grey-scale print too).
@@ -80,19 +80,24 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     _plain_log_ticks(ax, curve)
     if curve.ylim is not None:
         ax.set_ylim(*curve.ylim)
+    finish_axes(fig, ax, curve)
+    return fig
+
+
+def finish_axes(fig: Figure, ax, curve: Curve) -> None:
+    """The curve's title, axis labels, grid, legend (or "no data") and its note under the axes."""
     ax.set_title(curve.title)
     ax.set_xlabel(curve.xlabel)
     ax.set_ylabel(curve.ylabel)
     ax.grid(True, which="major", alpha=0.3)
     if curve.empty:
         ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center", color="grey")
-    elif curve.series:
+    else:
         ax.legend(fontsize="small", framealpha=0.85, edgecolor="none")
     if curve.note:
         fig.text(0.01, 0.005, curve.note, fontsize=7, color="dimgray", ha="left", va="bottom",
                  wrap=True)
         fig.get_layout_engine().set(rect=(0, 0.075, 1, 0.925))
-    return fig
 
 
 def _plain_log_ticks(ax, curve: Curve) -> None:

@@ -14,7 +14,7 @@ import numpy as np
 from assembly import winding_numbers
 from qubo_bench import scoring
 from qubo_bench.report.figures import save_figure
-from qubo_bench.report.gallery_draw import Panel2D, Panel3D, draw_gallery_2d, draw_gallery_3d
+from qubo_bench.report.gallery_draw import Panel, Panel2D, draw_gallery_2d, draw_gallery_3d
 
 __all__ = ["Orientation", "field_2d", "panels_2d", "panels_3d", "write_gallery", "energy_caption"]
 
@@ -117,7 +117,7 @@ def panels_2d(instance, orientations, *, resolution=FIELD_RESOLUTION) -> list:
         panels.append(Panel2D(
             title=_title(instance, orientation),
             vertices=instance.vertices,
-            segments=_oriented(instance.faces, orientation.flipped),
+            faces=_oriented(instance.faces, orientation.flipped),
             wrong=_wrong(orientation, instance.truth_flipped),
             extent=extent,
             field=field,
@@ -127,8 +127,8 @@ def panels_2d(instance, orientations, *, resolution=FIELD_RESOLUTION) -> list:
 
 
 def panels_3d(instance, orientations) -> list:
-    """One :class:`Panel3D` per orientation of a 3D instance with ground truth."""
-    return [Panel3D(
+    """One :class:`Panel` per orientation of a 3D instance with ground truth."""
+    return [Panel(
         title=_title(instance, orientation),
         vertices=instance.vertices,
         faces=_oriented(instance.faces, orientation.flipped),

@@ -1,6 +1,6 @@
 """Drawing the picture galleries: 2D polylines over their winding-number field, 3D renders.
 
-The panels are plain data (:class:`Panel2D`, :class:`Panel3D`) computed in
+The panels are plain data (:class:`Panel`, :class:`Panel2D`) computed in
 :mod:`qubo_bench.report.gallery`; this module only draws them, a row per instance and a column per
 orientation (input | energy optimum | truth), as in the seed paper's figures.
 """
@@ -18,7 +18,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from qubo_bench.mesh_measures import unit_normals
 from qubo_bench.report.figures import new_figure
 
-__all__ = ["Panel2D", "Panel3D", "draw_gallery_2d", "draw_gallery_3d", "WINDING_CMAP",
+__all__ = ["Panel", "Panel2D", "draw_gallery_2d", "draw_gallery_3d", "WINDING_CMAP",
            "WINDING_NORM"]
 
 # Diverging map centred on w = 0 (outside): red is w > 0 (inside, correctly oriented), blue is w < 0
@@ -33,44 +33,19 @@ RENDER_WRONG = np.array([0.90, 0.25, 0.20])
 
 
 @dataclass
-class Panel2D:
-    """One 2D panel: polylines as oriented for this panel, over their winding-number field.
+class Panel:
+    """One panel of a gallery: an instance's faces as oriented for this panel (a 3D panel as it is).
 
     Parameters
     ----------
     title : str
-    vertices : (V, 2) float
-    segments : (F, 2) int
-        Directed segments in the panel's orientation.
+    vertices : (V, d) float
+    faces : (F, d) int
+        Directed faces (segments in 2D) in the panel's orientation.
     wrong : (F,) bool
-        Segments whose orientation differs from the truth.
-    extent : (xmin, xmax, ymin, ymax)
-    field : (ny, nx) float
-        Winding number w_s on the grid spanning ``extent``.
+        Faces whose orientation differs from the truth: red in 3D, green in 2D.
     caption : str
         Printed below the panel (the energy).
-    """
-
-    title: str
-    vertices: np.ndarray
-    segments: np.ndarray
-    wrong: np.ndarray
-    extent: tuple
-    field: np.ndarray
-    caption: str
-
-
-@dataclass
-class Panel3D:
-    """One 3D panel: triangles coloured by correct (blue) versus wrong (red) orientation.
-
-    Parameters
-    ----------
-    title : str
-    vertices : (V, 3) float
-    faces : (F, 3) int
-    wrong : (F,) bool
-    caption : str
     """
 
     title: str
@@ -78,6 +53,21 @@ class Panel3D:
     faces: np.ndarray
     wrong: np.ndarray
     caption: str
+
+
+@dataclass
+class Panel2D(Panel):
+    """A 2D panel: polylines drawn over their winding-number field.
+
+    Parameters
+    ----------
+    extent : (xmin, xmax, ymin, ymax)
+    field : (ny, nx) float
+        Winding number w_s on the grid spanning ``extent``.
+    """
+
+    extent: tuple
+    field: np.ndarray
 
 
 def _arrow_segments(vertices, segments, max_arrows=70):
@@ -98,7 +88,7 @@ def _arrow_segments(vertices, segments, max_arrows=70):
 def _draw_panel_2d(ax, panel: Panel2D, norm):
     image = ax.imshow(panel.field, extent=panel.extent, origin="lower", cmap=WINDING_CMAP, norm=norm,
                       interpolation="bilinear")
-    V, S = panel.vertices, panel.segments
+    V, S = panel.vertices, panel.faces
     for wrong, color in ((False, CORRECT_COLOR), (True, WRONG_COLOR)):
         sel = panel.wrong == wrong
         if not sel.any():
@@ -159,8 +149,12 @@ def draw_gallery_2d(rows, row_labels=None, *, title=""):
             axes[r, 0].set_ylabel(row_labels[r], fontsize=9)
     bar = fig.colorbar(image, ax=axes, shrink=0.6, pad=0.01, extend="both")
     bar.set_label("winding number w")
-    handles = [Line2D([], [], color=CORRECT_COLOR, lw=1.6, label="as in the truth"),
-               Line2D([], [], color=WRONG_COLOR, lw=2.2, label="opposite to the truth")]
+    return _legend_and_title(fig, [Line2D([], [], color=CORRECT_COLOR, lw=1.6, label="as in the truth"),
+                                   Line2D([], [], color=WRONG_COLOR, lw=2.2, label="opposite to the truth")], title)
+
+
+def _legend_and_title(fig, handles, title):
+    """The legend (as in the truth | opposite) under the grid, and the gallery's title."""
     fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8.5, frameon=False)
     if title:
         fig.suptitle(title)
@@ -176,7 +170,7 @@ def _shade(vertices, faces, base_colors):
     return np.clip(base_colors * (0.45 + 0.55 * lambert), 0, 1)
 
 
-def _draw_panel_3d(ax, panel: Panel3D, bounds):
+def _draw_panel_3d(ax, panel: Panel, bounds):
     base = np.where(panel.wrong[:, None], RENDER_WRONG[None, :], RENDER_CORRECT[None, :])
     colors = _shade(panel.vertices, panel.faces, base)
     mesh = Poly3DCollection(panel.vertices[panel.faces], facecolors=colors, edgecolors="none",
@@ -194,18 +188,8 @@ def _draw_panel_3d(ax, panel: Panel3D, bounds):
 
 
 def draw_gallery_3d(rows, row_labels=None, *, title=""):
-    """Draw 3D panels in a grid, one row per instance, coloured correct (blue) or wrong (red).
-
-    Parameters
-    ----------
-    rows : list of list of Panel3D
-    row_labels : list of str, optional
-    title : str
-
-    Returns
-    -------
-    fig : matplotlib.figure.Figure
-    """
+    """Draw 3D panels (rows of :class:`Panel`, otherwise as :func:`draw_gallery_2d`) in a grid, one row
+    per instance, coloured correct (blue) or wrong (red)."""
     n_rows = len(rows)
     n_cols = max(len(r) for r in rows)
     fig = new_figure(width=3.1 * n_cols, height=3.2 * n_rows + 0.5)
@@ -220,9 +204,5 @@ def draw_gallery_3d(rows, row_labels=None, *, title=""):
             if c == 0 and row_labels:
                 ax.text2D(-0.05, 0.5, row_labels[r], transform=ax.transAxes, rotation=90,
                           ha="right", va="center", fontsize=9)
-    handles = [Patch(color=RENDER_CORRECT, label="as in the truth"),
-               Patch(color=RENDER_WRONG, label="opposite to the truth")]
-    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8.5, frameon=False)
-    if title:
-        fig.suptitle(title)
-    return fig
+    return _legend_and_title(fig, [Patch(color=RENDER_CORRECT, label="as in the truth"),
+                                   Patch(color=RENDER_WRONG, label="opposite to the truth")], title)

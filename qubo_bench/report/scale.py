@@ -27,6 +27,7 @@ import numpy as np
 
 from qubo_bench.report.curves_data import Curve, Series
 from qubo_bench.scoring import relative_gap
+from qubo_bench.values import is_missing
 
 __all__ = [
     "SCALE_CAMPAIGN_PREFIX",
@@ -153,7 +154,7 @@ def time_to_target_curve(runs, size: int, target: float) -> Curve:
 
 
 def _median(values) -> float:
-    values = [v for v in values if v is not None and not math.isnan(v)]
+    values = [v for v in values if not is_missing(v)]
     return float(np.median(values)) if values else math.nan
 
 

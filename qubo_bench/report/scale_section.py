@@ -11,7 +11,7 @@ import os
 
 from qubo_bench.report import scale
 from qubo_bench.report.curves_data import Curve
-from qubo_bench.report.figures import new_figure, save_figure, series_colors
+from qubo_bench.report.figures import finish_axes, new_figure, save_figure, series_colors
 from qubo_bench.report.writers import Column, Table, to_markdown, write_table
 
 __all__ = ["scale_sections", "draw_time_to_target", "best_energy_table", "winner_table", "gap_table"]
@@ -27,16 +27,7 @@ def draw_time_to_target(curve: Curve):
         ax.step(s.x, s.y, where="post", color=color, label=s.label, lw=1.8)
     ax.set_xscale("log")
     ax.set_ylim(*(curve.ylim or (-0.02, 1.02)))
-    ax.set_title(curve.title)
-    ax.set_xlabel(curve.xlabel)
-    ax.set_ylabel(curve.ylabel)
-    ax.grid(True, which="major", alpha=0.3)
-    if curve.empty:
-        ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center", color="grey")
-    else:
-        ax.legend(fontsize="small", framealpha=0.85, edgecolor="none", loc="best")
-    fig.text(0.01, 0.005, curve.note, fontsize=7, color="dimgray", ha="left", va="bottom", wrap=True)
-    fig.get_layout_engine().set(rect=(0, 0.075, 1, 0.925))
+    finish_axes(fig, ax, curve)
     return fig
 
 

@@ -12,6 +12,9 @@ from qubo_bench.report.writers import Column, Table
 __all__ = ["summary", "per_instance", "per_solver_instance", "campaign_instances", "campaign_solvers",
            "environments", "params_text", "accuracy_by_method", "orienter_acceptance", "campaign_setup"]
 
+#: The first columns of every table with a row per instance.
+_INSTANCE_KEY_COLUMNS = (Column("instance", "instance", ""), Column("family", "family", ""), Column("n", "n", "d"))
+
 SUMMARY_HEADERS = {
     "family": Column("family", "family", ""),
     "solver": Column("solver", "solver", ""),
@@ -61,9 +64,7 @@ def per_instance(scored_runs, instances, optima) -> Table:
         title="Instances: size, reference optimum E* (proven or best found), and whether argmin E "
               "differs from the truth.",
         columns=[
-            Column("instance", "instance", ""),
-            Column("family", "family", ""),
-            Column("n", "n", "d"),
+            *_INSTANCE_KEY_COLUMNS,
             Column("reference_energy", "E*", ".6g"),
             Column("reference_proven", "proven", ""),
             Column("reference_solver", "found by", ""),
@@ -80,9 +81,7 @@ def per_solver_instance(pair_rows) -> Table:
         title="Per instance and solver: success probability, TTS99 with its 95 % bootstrap "
               "interval, median time, proof rate and accuracy.",
         columns=[
-            Column("instance", "instance", ""),
-            Column("family", "family", ""),
-            Column("n", "n", "d"),
+            *_INSTANCE_KEY_COLUMNS,
             Column("solver", "solver", ""),
             Column("runs", "runs", "d"),
             Column("errors", "errors", "d"),
