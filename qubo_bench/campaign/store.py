@@ -187,16 +187,24 @@ class ResultStore(Leases):
 
     # -------------------------------------------------------------------------- reading
 
+    def _read(self, sql: str, args=(), *, json_columns=(), flags=()) -> list:
+        """The rows of ``sql`` as dicts: ``json_columns`` decoded, ``flags`` (0/1) as bool, NULL as None."""
+        with self._lock:
+            records = self._conn.execute(sql, args).fetchall()
+        rows = []
+        for record in records:
+            row = dict(record)
+            for column in json_columns:
+                row[column] = json.loads(row[column]) if row[column] else None
+            for column in flags:
+                row[column] = None if row[column] is None else bool(row[column])
+            rows.append(row)
+        return rows
+
     def reference_optima(self) -> dict:
         """``instance_key -> {energy, proven, run_key, solver, updated_at}`` as last stored."""
-        result = {}
-        with self._lock:
-            records = self._conn.execute("SELECT * FROM reference_optima").fetchall()
-        for r in records:
-            row = dict(r)
-            row["proven"] = bool(row["proven"])
-            result[row.pop("instance_key")] = row
-        return result
+        return {row.pop("instance_key"): row
+                for row in self._read("SELECT * FROM reference_optima", flags=("proven",))}
 
     def finished_run_keys(self) -> set:
         """Keys of every stored run (these are skipped when a campaign resumes)."""
@@ -209,46 +217,19 @@ class ResultStore(Leases):
 
     def runs(self, campaign: str | None = None) -> list:
         """Run records as dicts, JSON columns decoded; optionally only one campaign's."""
-        sql = "SELECT * FROM runs"
-        args = ()
-        if campaign is not None:
-            sql, args = sql + " WHERE campaign = ?", (campaign,)
-        rows = []
-        with self._lock:
-            records = self._conn.execute(sql + " ORDER BY family, instance, solver, seed, run_key", args).fetchall()
-        for r in records:
-            row = dict(r)
-            for column in _JSON_COLUMNS:
-                row[column] = json.loads(row[column]) if row[column] is not None else None
-            for column in ("proven_optimal", "truth_mismatch"):
-                row[column] = None if row[column] is None else bool(row[column])
-            rows.append(row)
-        return rows
+        where, args = ("", ()) if campaign is None else (" WHERE campaign = ?", (campaign,))
+        return self._read(f"SELECT * FROM runs{where} ORDER BY family, instance, solver, seed, run_key", args,
+                          json_columns=_JSON_COLUMNS, flags=("proven_optimal", "truth_mismatch"))
 
     def instances(self) -> dict:
         """``instance_key -> record`` for every stored instance."""
-        result = {}
-        with self._lock:
-            records = self._conn.execute("SELECT * FROM instances").fetchall()
-        for r in records:
-            row = dict(r)
-            row["has_truth"] = bool(row["has_truth"])
-            for column in ("source", "meta"):
-                row[column] = json.loads(row[column]) if row[column] else None
-            result[row["instance_key"]] = row
-        return result
+        rows = self._read("SELECT * FROM instances", json_columns=("source", "meta"), flags=("has_truth",))
+        return {row["instance_key"]: row for row in rows}
 
     def environments(self) -> dict:
         """``environment_id -> record`` (machine and packages decoded)."""
-        result = {}
-        with self._lock:
-            records = self._conn.execute("SELECT * FROM environments").fetchall()
-        for r in records:
-            row = dict(r)
-            row["machine"] = json.loads(row["machine"])
-            row["packages"] = json.loads(row["packages"])
-            result[row["environment_id"]] = row
-        return result
+        rows = self._read("SELECT * FROM environments", json_columns=("machine", "packages"))
+        return {row["environment_id"]: row for row in rows}
 
 
 def _json_default(value):
