@@ -185,10 +185,8 @@ def winding_moments(vertices, oriented_faces, face_patch, n_patches, *, n_points
 
     Parameters
     ----------
-    vertices : (V, d) float
-    oriented_faces : (F, d) int
-        Faces consistent within each patch (``Patches.oriented_faces``).
-    face_patch : (F,) int
+    vertices, oriented_faces, face_patch
+        The patches, as for :func:`qubo_bench.orientation.outward_sign`.
     n_patches : int
     n_points : int
         Uniform sample points P.

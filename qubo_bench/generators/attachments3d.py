@@ -14,12 +14,9 @@ from qubo_bench.errors import InputError
 from qubo_bench.mesh_measures import bounding_box_diagonal, face_centroids, unit_normals
 from qubo_bench.generators.common import (
     Part,
-    check_positive,
-    check_probability,
-    compact,
-    cut_into_regions,
+    check_params,
+    cut_with_gaps,
     finish,
-    open_gaps,
 )
 from qubo_bench.generators.shapes3d import base_shape, open_tube
 
@@ -47,17 +44,10 @@ def attachments3d(
     (attachment radius relative to the body's bounding-box diagonal), ``depth``, ``gap``,
     ``flip_prob``.
     """
-    check_positive("patches", patches)
-    check_positive("gap", gap)
-    check_positive("open_parts", open_parts, 0)
-    check_positive("closed_parts", closed_parts, 0)
-    check_probability("flip_prob", flip_prob)
-    check_probability("depth", depth)
-    if size <= 0:
-        raise InputError(f"size must be positive, got {size}")
-    vertices, triangles = base_shape(shape, check_positive("faces", faces), mesh)
-    region = cut_into_regions(vertices, triangles, patches, rng)
-    vertices, triangles = compact(vertices, triangles[open_gaps(triangles, region, gap)])
+    check_params(patches=patches, gap=gap, open_parts=open_parts, closed_parts=closed_parts,
+                 flip_prob=flip_prob, depth=depth, size=size, faces=faces)
+    vertices, triangles = base_shape(shape, faces, mesh)
+    vertices, triangles = cut_with_gaps(vertices, triangles, patches, gap, rng)
     radius = size * bounding_box_diagonal(vertices)
     n_sites = open_parts + closed_parts
     if n_sites > len(triangles):

@@ -21,11 +21,11 @@ __all__ = [
     "Part",
     "finish",
     "cut_into_regions",
+    "cut_with_gaps",
     "open_gaps",
     "split_vertices_by_region",
     "compact",
-    "check_positive",
-    "check_probability",
+    "check_params",
 ]
 
 
@@ -91,16 +91,41 @@ def finish(parts: list, rng: np.random.Generator, flip_prob: float, **meta) -> I
     return Instance(vertices, faces, truth_flipped, meta=dict(meta, parts=described))
 
 
-def check_positive(name: str, value, minimum=1):
-    if value < minimum:
-        raise InputError(f"{name} must be at least {minimum}, got {value}")
-    return value
+#: How :func:`check_params` checks a family parameter, by name: counts by their smallest value,
+#: shares in [0, 1] (``PROBABILITY``) and lengths > 0 (``POSITIVE``).
+PROBABILITY, POSITIVE = "probability", "positive"
+PARAMETER_RULES = {
+    "faces": 1, "patches": 1, "gap": 1, "pieces": 1, "shapes": 1, "segments": 3, "resolution": 2,
+    "open_parts": 0, "closed_parts": 0, "walls": 0, "fins": 0,
+    "flip_prob": PROBABILITY, "depth": PROBABILITY, "size": POSITIVE, "fin_height": POSITIVE,
+}
 
 
-def check_probability(name: str, value: float) -> float:
-    if not 0.0 <= value <= 1.0:
-        raise InputError(f"{name} must lie in [0, 1], got {value}")
-    return value
+def check_params(minimum: dict | None = None, **values) -> None:
+    """Check family parameters by :data:`PARAMETER_RULES`, in the order given.
+
+    Parameters
+    ----------
+    minimum : dict, optional
+        Name -> smallest value, where a family needs another bound than the table's.
+    **values
+        Parameter name -> value.
+
+    Raises
+    ------
+    InputError
+        On the first parameter out of its range.
+    """
+    for name, value in values.items():
+        rule = (minimum or {}).get(name, PARAMETER_RULES[name])
+        if rule == PROBABILITY:
+            if not 0.0 <= value <= 1.0:
+                raise InputError(f"{name} must lie in [0, 1], got {value}")
+        elif rule == POSITIVE:
+            if value <= 0:
+                raise InputError(f"{name} must be positive, got {value}")
+        elif value < rule:
+            raise InputError(f"{name} must be at least {rule}, got {value}")
 
 
 def cut_into_regions(vertices: np.ndarray, faces: np.ndarray, n_regions: int, rng: np.random.Generator) -> np.ndarray:
@@ -135,6 +160,20 @@ def cut_into_regions(vertices: np.ndarray, faces: np.ndarray, n_regions: int, rn
     seed_rank = np.full(n_faces, -1, np.int64)
     seed_rank[seeds] = np.arange(len(seeds))
     return seed_rank[source]
+
+
+def cut_with_gaps(vertices: np.ndarray, faces: np.ndarray, n_regions: int, rings: int, rng: np.random.Generator):
+    """Cut a mesh into regions (:func:`cut_into_regions`) and delete ``rings`` rings of faces along every
+    region border (:func:`open_gaps`), so that the patch boundaries lie apart.
+
+    Returns
+    -------
+    vertices : (V', 3) float64
+    faces : (F', 3) int64
+        The faces left, indexing only the vertices they use.
+    """
+    region = cut_into_regions(vertices, faces, n_regions, rng)
+    return compact(vertices, faces[open_gaps(faces, region, rings)])
 
 
 def open_gaps(faces: np.ndarray, region: np.ndarray, rings: int) -> np.ndarray:

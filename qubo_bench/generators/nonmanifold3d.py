@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from qubo_bench.errors import InputError
-from qubo_bench.generators.common import Part, check_positive, check_probability, compact, finish
+from qubo_bench.generators.common import Part, check_params, compact, finish
 from qubo_bench.generators.shapes3d import Lattice, box_sheets
 
 __all__ = ["nonmanifold3d"]
@@ -33,12 +33,7 @@ def nonmanifold3d(
     Size knobs: ``resolution`` (cells per unit; 12·r²·(walls+1)-ish faces), ``walls``.
     Difficulty: ``walls``, ``fins``, ``fin_height``, ``flip_prob``.
     """
-    check_positive("walls", walls, 0)
-    check_positive("fins", fins, 0)
-    check_positive("resolution", resolution, 2)
-    check_probability("flip_prob", flip_prob)
-    if fin_height <= 0:
-        raise InputError(f"fin_height must be positive, got {fin_height}")
+    check_params(walls=walls, fins=fins, resolution=resolution, flip_prob=flip_prob, fin_height=fin_height)
     r = resolution - resolution % 2  # even, so the top's centre line runs along lattice edges
     lattice = Lattice(r)
     cells = [(walls + 1) * r, r, r]

@@ -13,12 +13,10 @@ import numpy as np
 from qubo_bench.errors import InputError
 from qubo_bench.generators.common import (
     Part,
-    check_positive,
-    check_probability,
+    check_params,
     compact,
-    cut_into_regions,
+    cut_with_gaps,
     finish,
-    open_gaps,
 )
 from qubo_bench.generators.shapes3d import open_tube
 
@@ -94,12 +92,8 @@ def open3d(
 
     Size knobs: ``faces``, ``patches``. Difficulty: ``gap``, ``flip_prob``.
     """
-    check_positive("patches", patches)
-    check_positive("gap", gap)
-    check_probability("flip_prob", flip_prob)
-    vertices, triangles = open_shape(shape, check_positive("faces", faces, minimum=8))
-    region = cut_into_regions(vertices, triangles, patches, rng)
-    keep = open_gaps(triangles, region, gap)
-    vertices, triangles = compact(vertices, triangles[keep])
+    check_params({"faces": 8}, patches=patches, gap=gap, flip_prob=flip_prob, faces=faces)
+    vertices, triangles = open_shape(shape, faces)
+    vertices, triangles = cut_with_gaps(vertices, triangles, patches, gap, rng)
     return finish([Part(shape, vertices, triangles, closed=False, solid=False)], rng, flip_prob,
                   truth_up_to_flip=True)

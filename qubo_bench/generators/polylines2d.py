@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from qubo_bench.errors import InputError
-from qubo_bench.generators.common import Part, check_positive, check_probability, finish
+from qubo_bench.generators.common import Part, check_params, finish
 from qubo_bench.generators.shapes2d import OUTLINES, cut_outline, outline, torso_outline
 
 __all__ = ["gaps2d", "torso2d", "random2d"]
@@ -39,10 +39,7 @@ def gaps2d(
 
     Size knobs: ``segments``, ``pieces``. Difficulty: ``gap``, ``flip_prob``.
     """
-    check_positive("segments", segments, 3)
-    check_positive("pieces", pieces)
-    check_positive("gap", gap, 0)
-    check_probability("flip_prob", flip_prob)
+    check_params({"gap": 0}, segments=segments, pieces=pieces, gap=gap, flip_prob=flip_prob)
     points = outline(shape, segments, rng)
     return finish(_pieces_parts("piece", cut_outline(points, pieces, gap, rng)), rng, flip_prob)
 
@@ -68,10 +65,7 @@ def torso2d(
     Size knobs: ``segments``, ``pieces``. Difficulty: ``attachment_size`` (arc chord as a fraction
     of the torso height; smaller is harder), ``attachment_offset``, ``gap``, ``flip_prob``.
     """
-    check_positive("segments", segments, 24)
-    check_positive("pieces", pieces)
-    check_positive("gap", gap, 0)
-    check_probability("flip_prob", flip_prob)
+    check_params({"segments": 24, "gap": 0}, segments=segments, pieces=pieces, gap=gap, flip_prob=flip_prob)
     if not 0 < attachment_size < 0.5:
         raise InputError(f"attachment_size must lie in (0, 0.5), got {attachment_size}")
     points = torso_outline(segments)
@@ -125,11 +119,7 @@ def random2d(
     Size knobs: ``shapes``, ``segments`` (per shape), ``pieces`` (per shape). Difficulty: ``gap``,
     ``flip_prob``.
     """
-    check_positive("shapes", shapes)
-    check_positive("segments", segments, 3)
-    check_positive("pieces", pieces)
-    check_positive("gap", gap, 0)
-    check_probability("flip_prob", flip_prob)
+    check_params({"gap": 0}, shapes=shapes, segments=segments, pieces=pieces, gap=gap, flip_prob=flip_prob)
     columns = int(np.ceil(np.sqrt(shapes)))
     parts = []
     for k in range(shapes):

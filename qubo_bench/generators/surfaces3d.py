@@ -6,12 +6,10 @@ import numpy as np
 
 from qubo_bench.generators.common import (
     Part,
-    check_positive,
-    check_probability,
-    compact,
+    check_params,
     cut_into_regions,
+    cut_with_gaps,
     finish,
-    open_gaps,
     split_vertices_by_region,
 )
 from qubo_bench.generators.shapes3d import base_shape
@@ -34,13 +32,9 @@ def gaps3d(
 
     Size knobs: ``faces`` (resolution of the shape), ``patches``. Difficulty: ``gap``, ``flip_prob``.
     """
-    check_positive("patches", patches)
-    check_positive("gap", gap)
-    check_probability("flip_prob", flip_prob)
-    vertices, triangles = base_shape(shape, check_positive("faces", faces), mesh)
-    region = cut_into_regions(vertices, triangles, patches, rng)
-    keep = open_gaps(triangles, region, gap)
-    vertices, triangles = compact(vertices, triangles[keep])
+    check_params(patches=patches, gap=gap, flip_prob=flip_prob, faces=faces)
+    vertices, triangles = base_shape(shape, faces, mesh)
+    vertices, triangles = cut_with_gaps(vertices, triangles, patches, gap, rng)
     return finish([Part("body", vertices, triangles, closed=False)], rng, flip_prob)
 
 
@@ -59,9 +53,8 @@ def cracks3d(
     Size knobs: ``faces``, ``patches``. Difficulty: ``flip_prob`` (cracks are the easy case for
     the energy: coincident boundaries must cancel).
     """
-    check_positive("patches", patches)
-    check_probability("flip_prob", flip_prob)
-    vertices, triangles = base_shape(shape, check_positive("faces", faces), mesh)
+    check_params(patches=patches, flip_prob=flip_prob, faces=faces)
+    vertices, triangles = base_shape(shape, faces, mesh)
     region = cut_into_regions(vertices, triangles, patches, rng)
     triangles, original = split_vertices_by_region(triangles, region)
     return finish([Part("body", vertices[original], triangles, closed=False)], rng, flip_prob)
@@ -79,7 +72,7 @@ def soup3d(
 
     Size knob: ``faces`` (= number of patches). Difficulty: ``flip_prob``.
     """
-    check_probability("flip_prob", flip_prob)
-    vertices, triangles = base_shape(shape, check_positive("faces", faces), mesh)
+    check_params(flip_prob=flip_prob, faces=faces)
+    vertices, triangles = base_shape(shape, faces, mesh)
     soup = np.arange(3 * len(triangles), dtype=np.int64).reshape(-1, 3)
     return finish([Part("body", vertices[triangles.ravel()], soup, closed=False)], rng, flip_prob)
