@@ -3,8 +3,8 @@
 A problem may be an energy ``.npz`` (``qubo-bench assemble``), an OR-Library ``bqp`` file (one
 instance chosen with ``index``), an MQLib/rudy QUBO file, a dimod BQM file, or geometry (an
 instance ``.npz``, a mesh, an SVG drawing), which is assembled with the default energy. The
-format is recognised from the content (:func:`solvers.formats.detect_format`); anything else
-is treated as geometry.
+format is recognised from the content and read by :func:`solvers.formats.read_problem`; anything
+else is treated as geometry.
 """
 
 from __future__ import annotations
@@ -52,18 +52,12 @@ def load_problem(path, *, index: int | None = None, method: str | None = None, e
         raise InputError(f"--index applies to OR-Library files only; {path} is {kind}")
     if (method is not None or eps is not None) and kind != "geometry":
         raise InputError(f"--method/--eps apply to geometry only; {path} is already a problem ({kind})")
+    if kind == "geometry":
+        return _assemble_geometry(path, method=method, eps=eps)
     try:
-        if kind == "energy-npz":
-            return formats.read_energy_npz(path)
-        if kind == "bqm":
-            return formats.read_bqm(path)
-        if kind == "orlib":
-            return formats.read_orlib(path, index=index)
-        if kind == "mqlib":
-            return formats.read_mqlib(path)
+        return formats.read_problem(path, kind, index=index)
     except formats.ProblemFileError as exc:
         raise InputError(str(exc)) from None
-    return _assemble_geometry(path, method=method, eps=eps)
 
 
 def _assemble_geometry(path, *, method, eps) -> IsingProblem:

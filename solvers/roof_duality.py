@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solvers.base import check_problem
-from solvers.formats import problem_to_bqm
+from solvers.formats.bqm import problem_to_bqm
 from solvers.problem import IsingProblem
 
 __all__ = ["RoofDuality", "roof_duality", "condition_last_spin"]

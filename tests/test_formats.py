@@ -9,6 +9,7 @@ import scipy.sparse
 
 from qubo_bench.testing import random_problem
 from solvers import formats
+from solvers.formats import energy_npz
 from solvers.memory import InsufficientMemory
 from solvers.problem import IsingProblem, sparsify
 
@@ -213,7 +214,7 @@ def test_sparse_energy_file_round_trip_keeps_the_bound(tmp_path):
 
 def test_large_energy_files_are_stored_uncompressed_and_read_exactly(tmp_path, monkeypatch):
     problem = random_problem(40, seed=2)
-    monkeypatch.setattr(formats, "COMPRESS_BELOW_BYTES", 1000)
+    monkeypatch.setattr(energy_npz, "COMPRESS_BELOW_BYTES", 1000)
     path = tmp_path / "big.npz"
     formats.write_energy_npz(path, problem)
     import zipfile

@@ -1,0 +1,102 @@
+"""Problem files, one module per format: OR-Library ``bqp`` (:mod:`.orlib`), MQLib/rudy edge lists
+(:mod:`.mqlib`), dimod BQM files (:mod:`.bqm`) and the energy ``.npz`` (:mod:`.energy_npz`);
+:mod:`.qubo_text` holds what the two QUBO text formats share (the QUBO ↔ Ising conversion, with its
+formulas, and the parsing). Dispatch is here: :func:`detect_format` tells the formats apart by
+content and :func:`read_problem` reads a file by its format.
+
+Every reader returns an :class:`~solvers.problem.IsingProblem` (minimise
+E(s) = sᵀQs + hᵀs + offset, s ∈ {−1, +1}ⁿ) and raises :class:`ProblemFileError` on a bad file;
+every writer takes one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from solvers.formats.bqm import BQM_MAGIC, bqm_bytes, bqm_to_problem, problem_to_bqm, read_bqm, write_bqm
+from solvers.formats.energy_npz import ENERGY_NPZ_KEYS, SPARSE_Q_KEYS, read_energy_npz, write_energy_npz
+from solvers.formats.errors import ProblemFileError
+from solvers.formats.mqlib import read_mqlib, write_mqlib
+from solvers.formats.orlib import read_orlib, read_orlib_all, write_orlib
+from solvers.formats.qubo_text import ising_to_qubo, qubo_to_ising
+from solvers.problem import IsingProblem
+
+__all__ = [
+    "ProblemFileError",
+    "qubo_to_ising",
+    "ising_to_qubo",
+    "read_orlib",
+    "read_orlib_all",
+    "write_orlib",
+    "read_mqlib",
+    "write_mqlib",
+    "read_bqm",
+    "write_bqm",
+    "problem_to_bqm",
+    "bqm_bytes",
+    "bqm_to_problem",
+    "read_energy_npz",
+    "write_energy_npz",
+    "detect_format",
+    "read_problem",
+    "ENERGY_NPZ_KEYS",
+    "SPARSE_Q_KEYS",
+]
+
+#: The reader of each format :func:`detect_format` names.
+READERS = {"energy-npz": read_energy_npz, "bqm": read_bqm, "orlib": read_orlib, "mqlib": read_mqlib}
+
+
+def detect_format(path) -> str | None:
+    """Guess a problem file's format from its content.
+
+    Returns
+    -------
+    {"energy-npz", "bqm", "orlib", "mqlib"} or None
+        None when the file is none of these (for example a mesh or a geometry instance ``.npz``).
+    """
+    with open(path, "rb") as stream:
+        head = stream.read(4096)
+    if head.startswith(BQM_MAGIC):
+        return "bqm"
+    if head.startswith(b"PK"):
+        try:
+            with np.load(path, allow_pickle=False) as archive:
+                return "energy-npz" if "Q" in archive.files or "Q_data" in archive.files else None
+        except (OSError, ValueError):
+            return None
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    for line in text.splitlines():
+        stripped = line.split("#", 1)[0].strip()
+        if not stripped:
+            continue
+        tokens = stripped.split()
+        if not all(t.lstrip("+-").isdigit() for t in tokens):
+            return None
+        return {1: "orlib", 2: "mqlib"}.get(len(tokens))
+    return None
+
+
+def read_problem(path, kind: str | None = None, *, index: int | None = None) -> IsingProblem:
+    """The problem in a problem file, read by its format.
+
+    Parameters
+    ----------
+    path : path-like
+    kind : str, optional
+        A key of :data:`READERS`; by default :func:`detect_format`'s answer.
+    index : int, optional
+        The 1-based problem of an OR-Library file (see :func:`read_orlib`); other formats hold one.
+
+    Raises
+    ------
+    ProblemFileError
+        The file is none of the formats, or its format's reader refuses it.
+    """
+    kind = kind or detect_format(path)
+    if kind not in READERS:
+        raise ProblemFileError(f"{path}: not a problem file (energy .npz, dimod BQM, OR-Library or MQLib)")
+    return read_orlib(path, index=index) if kind == "orlib" else READERS[kind](path)
