@@ -98,6 +98,7 @@ def test_warm_up_is_not_timed_and_not_limited_by_the_hard_limit(faults_db):
 
 
 def test_setup_limit_bounds_start_up_and_warm_up():
+    # A solver whose warm_up() sleeps 30 s against a 3 s setup limit: status timeout, not error.
     problem = random_ising_problem(3, seed=0)
     task = {"instance_key": "k", "kind": "solver", "solver_name": "campaign_solvers:SlowWarmupSolver",
             "params": {"seconds": 30.0}, "seed": 0, "time_limit": 1.0, "hard_limit": 1.0, "warmup": True}

@@ -1,10 +1,9 @@
 """`qubo-bench solve` runs the solver in the campaign's sandbox: hangs and crashes are one line."""
 
-import numpy as np
 import pytest
 
 from qubo_bench.campaign.prepared import random_ising_problem
-from qubo_bench.campaign.sandbox import Sandbox, run_sandboxed
+from qubo_bench.campaign.sandbox import run_sandboxed
 from qubo_bench.cli import main
 from solvers import formats
 
@@ -55,16 +54,3 @@ def test_run_sandboxed_returns_the_harness_result():
 def test_limits_must_be_positive(problem_file, capsys, option):
     assert main(["solve", str(problem_file), "--solver", "exhaustive", option, "-1"]) == 2
     assert option in _one_error_line(capsys)
-
-
-def test_a_warm_up_past_the_setup_limit_is_a_timeout():
-    # A solver whose warm_up() sleeps 30 s against a 2 s setup limit: status timeout, not error.
-    problem = random_ising_problem(3, seed=0)
-    task = {"instance_key": "k", "kind": "solver", "solver_name": "campaign_solvers:SlowWarmupSolver",
-            "params": {"seconds": 30.0}, "seed": 0, "time_limit": 1.0, "hard_limit": 1.0, "warmup": True}
-    sandbox = Sandbox(setup_limit=2.0)
-    try:
-        result = sandbox.run(task, {"instance_key": "k", "problem": problem, "instance": None, "patches": None})
-    finally:
-        sandbox.close()
-    assert result["status"] == "timeout" and "exceeded the setup limit 2 s" in result["message"]

@@ -6,6 +6,7 @@ import dimod
 import dimod.testing
 import numpy as np
 import pytest
+from fake_clock import SteppingClock
 
 from qubo_bench.testing import brute_force, random_problem
 from solvers.dimod_adapters import DimodSolver, SolverSampler, as_sampler
@@ -74,15 +75,6 @@ def test_dimod_solver_checks_its_parameters():
 # --------------------------------------------------------------------------- deterministic budgets
 
 
-class _SteppingClock:
-    def __init__(self, step):
-        self.now, self.step = 0.0, step
-
-    def __call__(self):
-        self.now += self.step
-        return self.now
-
-
 def test_steepest_descent_reads_do_not_depend_on_the_chunking(monkeypatch):
     from solvers.base import Deadline
     from solvers.dimod_adapters import SteepestDescentSolver
@@ -94,7 +86,7 @@ def test_steepest_descent_reads_do_not_depend_on_the_chunking(monkeypatch):
     small = solver.solve(problem, time_limit=1000.0, seed=4)
     assert small.info["chunks"] == 1  # the a-priori estimate fits: no probe
     # A fake clock that makes each read look slow, and no a-priori estimate: several chunks.
-    monkeypatch.setattr(Deadline, "clock", staticmethod(_SteppingClock(0.0625)))
+    monkeypatch.setattr(Deadline, "clock", staticmethod(SteppingClock(0.0625)))
     monkeypatch.setattr(SteepestDescentSolver, "prior_cost", lambda self, problem: (0.0, 100.0))  # one read fits, 40 do not
     chunked = solver.solve(problem, time_limit=1000.0, seed=4)
     assert chunked.info["chunks"] > 1 and chunked.status == "ok"
@@ -134,7 +126,7 @@ def test_time_limit_spent_on_the_bqm_returns_a_timeout(monkeypatch):
     from solvers.base import Deadline
     from solvers.neal import NealSolver
 
-    monkeypatch.setattr(Deadline, "clock", staticmethod(_SteppingClock(10.0)))
+    monkeypatch.setattr(Deadline, "clock", staticmethod(SteppingClock(10.0)))
     result = NealSolver(num_reads=5, num_sweeps=10).solve(random_problem(6, seed=1), time_limit=5.0, seed=0)
     assert result.status == "timeout" and result.info["reads_done"] == 0 and "BQM" in result.info["reason"]
 

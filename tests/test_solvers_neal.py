@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from fake_clock import SteppingClock
 
 from qubo_bench.testing import brute_force, random_problem
 from solvers.base import Deadline
@@ -29,17 +30,6 @@ def test_beta_range_is_used_and_validated():
         NealSolver(beta_range=3.0)
     with pytest.raises(ValueError, match="num_reads"):
         NealSolver(num_reads=0)
-
-
-class SteppingClock:
-    """A fake clock advancing ``step`` seconds per reading: time limits without wall-clock luck."""
-
-    def __init__(self, step):
-        self.now, self.step = 0.0, step
-
-    def __call__(self):
-        self.now += self.step
-        return self.now
 
 
 def test_time_limit_stops_between_reads_and_keeps_the_untimed_reads(monkeypatch):
