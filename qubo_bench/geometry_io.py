@@ -24,25 +24,20 @@ from qubo_bench.errors import InputError
 from qubo_bench.instance import Instance, load_instance
 from qubo_bench.mesh_formats.obj import edit_obj, obj_text, read_obj, read_obj_records
 from qubo_bench.mesh_formats.off import edit_off, off_text, read_off_polygons
-from qubo_bench.mesh_formats.ply import edit_ply, ply_header, ply_text, read_ply_polygons
+from qubo_bench.mesh_formats.ply import edit_ply, ply_text, read_ply_polygons
 from qubo_bench.mesh_formats.polygons import (
     CannotRewrite,
     instance_from_polygons,
     rebuild_polygons,
-    reversed_polygon,
     triangulate_polygons,
 )
 from qubo_bench.mesh_formats.stl import stl_facets
 from qubo_bench.mesh_formats.svg import read_drawing, svg_text
-from qubo_bench.mesh_measures import DEGENERATE_TOLERANCE, degenerate_face_mask, weld_vertices
+from qubo_bench.mesh_measures import degenerate_face_mask, weld_vertices
 
 __all__ = [
     "load_geometry", "write_geometry", "rewrite_oriented", "can_rewrite", "CannotRewrite", "drop_degenerate_faces",
-    "degenerate_face_mask", "triangulate_polygons", "weld_vertices", "MESH_FORMATS", "PATH_FORMATS", "WRITE_FORMATS",
-    "REWRITE_FORMATS",
-    # re-exported for the callers of the former single module
-    "read_obj_records", "read_off_polygons", "read_ply_polygons", "ply_header", "reversed_polygon",
-    "DEGENERATE_TOLERANCE",
+    "MESH_FORMATS", "PATH_FORMATS", "WRITE_FORMATS", "REWRITE_FORMATS",
 ]
 
 # A warning goes to the "qubo_bench" logger; with no logging configured, Python prints just the
@@ -219,6 +214,11 @@ def can_rewrite(source, output, instance: Instance) -> bool:
 
 def rewrite_oriented(source, output, instance: Instance, faces_flipped: np.ndarray) -> dict:
     """Write ``source`` to ``output`` with the faces ``faces_flipped`` reversed.
+
+    Only the records of flipped polygons change: their corner lists are reversed with the first corner
+    kept (a fan triangulation from it keeps its diagonals), and the normals they carry are negated.
+    Everything else is copied unchanged: comments, groups and materials, texture coordinates, colours,
+    custom properties, the binary layout and every number's spelling.
 
     Parameters
     ----------

@@ -2,14 +2,12 @@
 
 A representative subset of the default campaign (every built-in solver on 2D and 3D families,
 and an orienter) runs twice into two stores, the second time with both cores hogged by busy
-loops. Every column except the wall-clock ones (:data:`~qubo_bench.campaign.store.WALL_CLOCK_COLUMNS`)
+loops. Every column except the wall-clock ones (:data:`~qubo_bench.campaign.store_schema.WALL_CLOCK_COLUMNS`)
 must be identical: work budgets, not the clock, end every run.
 """
 
 import subprocess
 import sys
-
-import pytest
 
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign

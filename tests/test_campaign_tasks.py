@@ -1,7 +1,4 @@
 """A harness Result becomes a run's columns through Result.to_dict, and the store keeps its values as they are.
-
-Also: the campaign's old module names (definition, instances, and the names runner, worker and store
-exported before the split) still lead to the same objects, for code written against them.
 """
 
 import json
@@ -54,19 +51,3 @@ def test_strict_to_dict_is_unchanged_json():
     result = Result(np.array([1, 1], np.int8), -2.0, 0.5, "timeout", False, None, [], {"bound": math.inf})
     text = json.dumps(result.to_dict(), allow_nan=False)
     assert json.loads(text)["info"] == {"bound": "inf"} and json.loads(text)["spins"] == [1, 1]
-
-
-def test_the_old_module_names_lead_to_the_new_homes():
-    from qubo_bench.campaign import (definition, factory, instances, keys, plan, prepared, runner, sandbox, schema,
-                                     shipped, spec, store, store_schema, tasks, worker)
-    from qubo_bench.campaign.environment import environment_info
-
-    assert definition.load_campaign is schema.load_campaign and definition.parse_campaign is schema.parse_campaign
-    assert definition.Campaign is spec.Campaign and definition.InstanceSpec is spec.InstanceSpec
-    assert definition.canonical_json is keys.canonical_json
-    assert definition.shipped_campaign_path is shipped.shipped_campaign_path
-    assert instances.prepare_instance is prepared.prepare_instance and instances.run_key is keys.run_key
-    assert runner.run_sandboxed is sandbox.run_sandboxed and runner.Sandbox is sandbox.Sandbox
-    assert runner.plan_runs is plan.plan_runs and not hasattr(runner, "check_solver")
-    assert worker.build_solver is factory.build_solver and worker.warm_up is tasks.warm_up
-    assert store.WALL_CLOCK_COLUMNS is store_schema.WALL_CLOCK_COLUMNS and store.environment_info is environment_info

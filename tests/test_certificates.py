@@ -9,7 +9,8 @@ import pytest
 from qubo_bench.scoring.certificates import apply_bounds, certificate_rows, certified_gap, largest_certified
 from qubo_bench.cli import main
 from qubo_bench.campaign.bounds import attach_bounds, compute_bounds, stored_bounds
-from qubo_bench.campaign.definition import parse_campaign
+from qubo_bench.campaign.prepared import prepare_instance
+from qubo_bench.campaign.schema import parse_campaign
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
 from qubo_bench.campaign.store import ResultStore
@@ -105,10 +106,7 @@ def test_scoring_and_tables_with_bounds(certified_db):
 def test_bounds_are_recomputed_only_for_better_spins(certified_db):
     db, runs, instances = certified_db
     before = stored_bounds(db)
-    from qubo_bench.campaign.definition import parse_campaign as parse
-    from qubo_bench.campaign.instances import prepare_instance
-
-    campaign = parse(CAMPAIGN, path="certified.toml")
+    campaign = parse_campaign(CAMPAIGN, path="certified.toml")
     prepared = [prepare_instance(spec, campaign.assembly) for spec in campaign.instances]
     assert compute_bounds(db, prepared, runs) == {}
     assert stored_bounds(db) == before

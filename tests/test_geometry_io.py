@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from qubo_bench.errors import InputError
-from qubo_bench.geometry_io import load_geometry, triangulate_polygons, weld_vertices, write_geometry
+from qubo_bench.geometry_io import load_geometry, write_geometry
+from qubo_bench.mesh_formats.polygons import triangulate_polygons
+from qubo_bench.mesh_measures import weld_vertices
 from qubo_bench.instance import Instance, save_instance
 from qubo_bench.patches import extract_patches
 

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from qubo_bench.cli import main
-from qubo_bench.geometry_io import load_geometry
-from qubo_bench.mesh_rewrite import CannotRewrite, can_rewrite, rewrite_oriented
+from qubo_bench.geometry_io import CannotRewrite, can_rewrite, load_geometry, rewrite_oriented
 
 # A unit cube: 8 vertices, 6 outward quads; quads 2 and 5 are given reversed.
 CORNERS = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]]

@@ -198,7 +198,7 @@ def test_campaign_table_compares_the_default_with_the_best_baseline():
 
 def test_a_plugin_solver_that_dies_cannot_take_orient_with_it():
     """Plugins solve in a sandboxed worker (run_sandboxed): a process exit is a failed stage."""
-    from qubo_bench.campaign.runner import run_sandboxed
+    from qubo_bench.campaign.sandbox import run_sandboxed
     from qubo_bench.orienters.solve_plan import SolvePlan, run_solver_call
 
     problem = random_problem(6)

@@ -67,7 +67,9 @@ def test_polygon_round_trip_keeps_polygons_vertices_and_fixes_faces(tmp_path, su
 
 def file_polygons(path):
     """The polygons of an OBJ, OFF or PLY file, as written."""
-    from qubo_bench.geometry_io import read_obj_records, read_off_polygons, read_ply_polygons
+    from qubo_bench.mesh_formats.obj import read_obj_records
+    from qubo_bench.mesh_formats.off import read_off_polygons
+    from qubo_bench.mesh_formats.ply import read_ply_polygons
 
     reader = {".obj": lambda p: read_obj_records(p)[:2], ".off": read_off_polygons, ".ply": read_ply_polygons}
     return [list(p) for p in reader[path.suffix](str(path))[1]]

@@ -8,7 +8,7 @@ import pytest
 from naive_patches import naive_boundary, naive_endpoints, naive_patches_3d
 from qubo_bench.errors import InputError
 from qubo_bench.generators import generate
-from qubo_bench.geometry_io import weld_vertices
+from qubo_bench.mesh_measures import weld_vertices
 from qubo_bench.instance import Instance
 from qubo_bench.patches import extract_patches, manifold_adjacency
 

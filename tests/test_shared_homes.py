@@ -1,8 +1,11 @@
 """The one home of each shared job: value convention, JSON cleaning, mesh measures, the component
 base shared by solvers and orienters, the random problem generator."""
 
+import ast
+import glob
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -136,3 +139,39 @@ def test_the_orienter_comparison_is_a_shipped_campaign():
     assert {s.name for s in campaign.solvers if s.kind == "orienter"} == {
         "dirichlet", "dirichlet+rays", "dirichlet+winding", "trimesh", "igl", "rays"}
     assert len({i.family for i in campaign.instances}) == 8
+
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+#: Names a module exports from another on purpose: the conformance kit's former home and names, and names
+#: that belong to the module's own API (the exception it raises, the weights it scores with).
+DELIBERATE_REEXPORTS = {
+    "qubo_bench/testing.py": {"brute_force", "check_solver"},
+    "solvers/base.py": {"ParameterError"},
+    "qubo_bench/values.py": {"json_safe"},
+    "qubo_bench/geometry_io.py": {"CannotRewrite"},
+    "qubo_bench/scoring/truth.py": {"face_measures"},
+    "qubo_bench/orienters/evaluate.py": {"accuracy_table"},
+}
+
+
+def test_each_public_name_has_one_home():
+    # A package's __init__ gathers its modules' names; any other module's __all__ lists only what it
+    # defines, so that nothing is imported from a second home. The re-export modules of the split are gone.
+    found = {}
+    for package in ("assembly", "solvers", "qubo_bench"):
+        for path in glob.glob(os.path.join(ROOT, package, "**", "*.py"), recursive=True):
+            if path.endswith("__init__.py"):
+                continue
+            tree = ast.parse(open(path, encoding="utf-8").read())
+            imported = {alias.asname or alias.name for node in tree.body
+                        if isinstance(node, (ast.Import, ast.ImportFrom)) for alias in node.names}
+            exported = {element.value for node in tree.body if isinstance(node, ast.Assign)
+                        and any(getattr(target, "id", None) == "__all__" for target in node.targets)
+                        for element in getattr(node.value, "elts", []) if isinstance(element, ast.Constant)}
+            if exported & imported:
+                found[os.path.relpath(path, ROOT).replace(os.sep, "/")] = exported & imported
+    assert found == DELIBERATE_REEXPORTS
+    for old in ("qubo_bench/campaign/definition.py", "qubo_bench/campaign/instances.py", "qubo_bench/mesh_rewrite.py",
+                "qubo_bench/problems.py"):
+        assert not os.path.exists(os.path.join(ROOT, old))

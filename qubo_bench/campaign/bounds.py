@@ -47,11 +47,9 @@ def _connect(db) -> sqlite3.Connection:
 
 def _read_only(db) -> sqlite3.Connection:
     """A read-only connection that changes nothing on disk (as ``ResultStore(readonly=True)``)."""
-    from qubo_bench.campaign.store import _sqlite_uri
+    from qubo_bench.campaign.store_schema import read_only_uri
 
-    path = os.fspath(db)
-    query = {"mode": "ro"} if os.path.exists(path + "-wal") else {"mode": "ro", "immutable": "1"}
-    conn = sqlite3.connect(_sqlite_uri(path, **query), uri=True, timeout=30.0)
+    conn = sqlite3.connect(read_only_uri(os.fspath(db)), uri=True, timeout=30.0)
     conn.row_factory = sqlite3.Row
     return conn
 

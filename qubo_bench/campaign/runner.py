@@ -19,12 +19,9 @@ from qubo_bench.campaign.keys import canonical_json
 from qubo_bench.campaign.leases import LEASE_HEARTBEAT
 from qubo_bench.campaign.plan import plan_runs
 from qubo_bench.campaign.prepared import prepare_instance
-from qubo_bench.campaign.sandbox import DEFAULT_SETUP_LIMIT, Sandbox, run_sandboxed
 from qubo_bench.campaign.spec import Campaign
 
-__all__ = ["run_campaign", "CampaignOutcome", "reference_optima_of",
-           # re-exported from their homes, for older imports
-           "Sandbox", "run_sandboxed", "plan_runs", "DEFAULT_SETUP_LIMIT"]
+__all__ = ["run_campaign", "CampaignOutcome", "reference_optima_of"]
 
 
 @dataclass

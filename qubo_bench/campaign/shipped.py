@@ -6,12 +6,7 @@ from importlib import resources
 
 from qubo_bench.errors import InputError
 
-__all__ = ["default_campaign_path", "shipped_campaigns", "shipped_campaign_path"]
-
-
-def default_campaign_path() -> str:
-    """Path of the embedded default campaign."""
-    return str(resources.files("qubo_bench.campaign").joinpath("default.toml"))
+__all__ = ["shipped_campaigns", "shipped_campaign_path"]
 
 
 def shipped_campaigns() -> list:

@@ -24,20 +24,14 @@ import sqlite3
 import threading
 import time
 
-from qubo_bench.campaign.environment import environment_info
-from qubo_bench.campaign.leases import LEASE_HEARTBEAT, Leases
-from qubo_bench.campaign.store_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION,
-                                              WALL_CLOCK_COLUMNS, inspect_store, sqlite_uri, without_wall_clock)
+from qubo_bench.campaign.leases import Leases
+from qubo_bench.campaign.store_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION, inspect_store,
+                                              read_only_uri)
 from qubo_bench.errors import InputError
 
-__all__ = ["ResultStore", "encode_spins", "decode_spins",
-           # re-exported from their homes (store_schema, environment, leases), for older imports
-           "inspect_store", "RUN_COLUMNS", "WALL_CLOCK_COLUMNS", "without_wall_clock", "INSTANCE_COLUMNS",
-           "SCHEMA_VERSION", "environment_info", "LEASE_HEARTBEAT"]
+__all__ = ["ResultStore", "encode_spins", "decode_spins"]
 
 _JSON_COLUMNS = ("params", "trace", "info")
-#: The old private name of :func:`~qubo_bench.campaign.store_schema.sqlite_uri` (the refs branch's bounds.py uses it).
-_sqlite_uri = sqlite_uri
 
 
 def encode_spins(spins) -> str | None:
@@ -92,10 +86,7 @@ class ResultStore(Leases):
             raise InputError(f"{self.path}: an empty file, not a qubo-bench results database; left unchanged")
         try:
             if readonly:
-                # No -wal file: no connection is open on it, so read it as immutable, which leaves
-                # no -wal/-shm files behind (a plain mode=ro connection would create and keep them).
-                query = {"mode": "ro"} if os.path.exists(self.path + "-wal") else {"mode": "ro", "immutable": "1"}
-                self._conn = sqlite3.connect(sqlite_uri(self.path, **query), uri=True, timeout=30.0,
+                self._conn = sqlite3.connect(read_only_uri(self.path), uri=True, timeout=30.0,
                                              isolation_level=None, check_same_thread=False)
                 self._conn.row_factory = sqlite3.Row
                 self._conn.execute("SELECT COUNT(*) FROM runs").fetchone()
@@ -149,7 +140,7 @@ class ResultStore(Leases):
         self._insert("instances", INSTANCE_COLUMNS, row)
 
     def record_environment(self, environment: dict) -> str:
-        """Store an :func:`environment_info` dict once; return its id."""
+        """Store an :func:`~qubo_bench.campaign.environment.environment_info` dict once; return its id."""
         key = environment["environment_id"]
         if key not in self._known_environments:
             self._insert("environments", ("environment_id", "python", "platform", "machine", "packages"), environment)

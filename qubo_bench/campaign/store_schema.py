@@ -16,7 +16,7 @@ import sqlite3
 from qubo_bench.errors import InputError
 
 __all__ = ["SCHEMA_VERSION", "RUN_COLUMNS", "WALL_CLOCK_COLUMNS", "WALL_CLOCK_INFO_KEYS", "without_wall_clock",
-           "INSTANCE_COLUMNS", "inspect_store", "sqlite_uri"]
+           "INSTANCE_COLUMNS", "inspect_store", "sqlite_uri", "read_only_uri"]
 
 SCHEMA_VERSION = 1
 #: Columns of the ``runs`` table, in order (documented in docs/campaigns.md).
@@ -93,6 +93,16 @@ def sqlite_uri(path: str, **query) -> str:
     return "file:" + quote(os.path.abspath(path)) + suffix
 
 
+def read_only_uri(path: str) -> str:
+    """The URI that opens ``path`` read-only and changes nothing on disk.
+
+    Without a -wal file nobody is writing the store: it is read as immutable, which leaves no -wal/-shm
+    files behind (a plain ``mode=ro`` connection would create and keep them).
+    """
+    query = {"mode": "ro"} if os.path.exists(path + "-wal") else {"mode": "ro", "immutable": "1"}
+    return sqlite_uri(path, **query)
+
+
 def inspect_store(path) -> str:
     """What the file at ``path`` is, read without changing a byte of it.
 
@@ -122,10 +132,8 @@ def inspect_store(path) -> str:
         return "empty"
     if header != b"SQLite format 3\x00":
         raise InputError(f"{path}: not a qubo-bench results database (not an SQLite file)")
-    # Without a -wal file nobody is writing it: read it as immutable, which creates no side files.
-    query = {"mode": "ro"} if os.path.exists(path + "-wal") else {"mode": "ro", "immutable": "1"}
     try:
-        conn = sqlite3.connect(sqlite_uri(path, **query), uri=True, timeout=30.0)
+        conn = sqlite3.connect(read_only_uri(path), uri=True, timeout=30.0)
         try:
             tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
             version = None

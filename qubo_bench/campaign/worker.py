@@ -20,7 +20,7 @@ from qubo_bench.campaign.factory import build_solver
 from qubo_bench.campaign.framing import read_frame, write_frame
 from qubo_bench.campaign.tasks import execute_task, warm_up
 
-__all__ = ["main", "build_solver", "warm_up", "execute_task"]
+__all__ = ["main"]
 
 #: Instance payloads a worker keeps, most recent first (tasks arrive grouped by instance).
 PAYLOAD_CACHE_SIZE = 4

@@ -36,7 +36,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from qubo_bench.scoring.certificates import certified_gap
     from qubo_bench.commands.solve import parse_params
-    from qubo_bench.problems import load_problem
+    from qubo_bench.problem_files import load_problem
     from solvers.bounds import DENSE_LIMIT, lower_bound
 
     if args.max_sweeps < 0:

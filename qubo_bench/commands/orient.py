@@ -89,7 +89,7 @@ def _welded_for_orienting(instance, weld):
     """
     import numpy as np
 
-    from qubo_bench.geometry_io import degenerate_face_mask, weld_vertices
+    from qubo_bench.mesh_measures import degenerate_face_mask, weld_vertices
     from qubo_bench.instance import Instance
 
     if weld is None:
@@ -110,7 +110,7 @@ def _write(source, output, instance, flipped, say) -> str:
         How it was written, for the summary.
     """
     from qubo_bench.geometry_io import write_geometry
-    from qubo_bench.mesh_rewrite import CannotRewrite, can_rewrite, rewrite_oriented
+    from qubo_bench.geometry_io import CannotRewrite, can_rewrite, rewrite_oriented
 
     if can_rewrite(source, output, instance):
         try:
@@ -160,7 +160,7 @@ def run(args) -> int:
         from qubo_bench.orienters.energy_orienters import orient_by_energy
 
         progress = (lambda text: say(f"... {text}")) if large else None
-        from qubo_bench.campaign.runner import run_sandboxed  # plugin solvers only: a hang or crash is a failed stage
+        from qubo_bench.campaign.sandbox import run_sandboxed  # plugin solvers only: a hang or crash is a failed stage
 
         oriented, info = orient_by_energy(work, energy=orienter.energy, seed=args.seed, progress=progress,
                                           sandbox=run_sandboxed, **orienter.get_params())

@@ -95,7 +95,7 @@ def _limit(flag: str, value):
 def run(args) -> int:
     from qubo_bench.campaign.factory import build_solver
     from qubo_bench.campaign.sandbox import DEFAULT_SETUP_LIMIT, run_sandboxed
-    from qubo_bench.problems import load_problem
+    from qubo_bench.problem_files import load_problem
 
     params = parse_params(args.param)
     time_limit = _limit("--time-limit", args.time_limit)

@@ -49,7 +49,7 @@ def connect_coincident(instance):
     leading order of the energy anyway (MATH.md §5: coincident boundaries must cancel), which
     leaves fewer patches to solve. The faces, and so every flip, stay those of ``instance``.
     """
-    from qubo_bench.geometry_io import weld_vertices
+    from qubo_bench.mesh_measures import weld_vertices
 
     if instance.dim != 3 or instance.n_faces == 0:
         return instance

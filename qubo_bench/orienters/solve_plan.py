@@ -177,7 +177,7 @@ def run_solver_call(name: str, params: dict, problem, *, time_limit=None, seed=N
 
     Built-in solvers (``solvers.registry.BUILTIN_SOLVERS``, the ones ``auto`` uses) run in this
     process, which costs no worker start-up. Any other solver (a plugin) runs through ``sandbox``
-    when one is given: ``qubo-bench orient`` passes ``qubo_bench.campaign.runner.run_sandboxed``
+    when one is given: ``qubo-bench orient`` passes ``qubo_bench.campaign.sandbox.run_sandboxed``
     (a worker process with a hard wall-clock limit), so that a plugin that hangs or crashes its
     process cannot take orient with it. (The campaign layer sits above the orienters, hence the
     injection; a campaign's orienter already runs inside a sandboxed worker.)
