@@ -57,11 +57,6 @@ def command_table() -> dict:
     return dict(sorted(table.items()))
 
 
-def _command_modules():
-    """Import every subcommand module, sorted by command name."""
-    return [importlib.import_module(module) for module, _ in command_table().values()]
-
-
 def build_parser(command: str | None = "*") -> argparse.ArgumentParser:
     """The argument parser; only ``command`` gets its arguments (``"*"``: every command)."""
     parser = _Parser(prog=PROG, description="Benchmark QUBO/Ising solvers on facet-orientation instances.")
