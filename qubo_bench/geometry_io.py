@@ -34,6 +34,7 @@ from qubo_bench.mesh_formats.polygons import (
 from qubo_bench.mesh_formats.stl import stl_facets
 from qubo_bench.mesh_formats.svg import read_drawing, svg_text
 from qubo_bench.mesh_measures import degenerate_face_mask, weld_vertices
+from qubo_bench.paths import check_input
 
 __all__ = [
     "load_geometry", "write_geometry", "rewrite_oriented", "can_rewrite", "CannotRewrite", "drop_degenerate_faces",
@@ -87,11 +88,7 @@ def load_geometry(path, *, weld: float | None = None) -> Instance:
     InputError
         Missing, unreadable or empty file, unknown format, bad coordinates or indices.
     """
-    path = os.fspath(path)
-    if not os.path.exists(path):
-        raise InputError(f"{path}: no such file")
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: not a regular file")
+    path = check_input(path)
     fmt = _suffix(path)
     try:
         if fmt == "npz":

@@ -1,4 +1,4 @@
-"""Checks on the files a command is asked to write, made before anything is read or computed.
+"""Checks on the files a command is asked to read or write, made before anything is read or computed.
 
 One home for the rule "no command destroys data it was not asked to write": an output may not
 resolve to one of the command's inputs (symbolic links followed, hard links recognised by device
@@ -12,7 +12,17 @@ import os
 
 from qubo_bench.errors import InputError
 
-__all__ = ["same_file", "check_output"]
+__all__ = ["same_file", "check_output", "check_input"]
+
+
+def check_input(path) -> str:
+    """``path`` as a string, once it names an existing regular file (else one :class:`InputError`)."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise InputError(f"{path}: no such file")
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: not a regular file")
+    return path
 
 
 def same_file(a, b) -> bool:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 
 from qubo_bench.errors import InputError
+from qubo_bench.paths import check_input
 from solvers import formats
 from solvers.problem import IsingProblem
 
@@ -20,11 +21,7 @@ __all__ = ["load_problem", "problem_format"]
 
 def problem_format(path) -> str:
     """"energy-npz", "bqm", "orlib", "mqlib" or "geometry" for the file at ``path``."""
-    path = os.fspath(path)
-    if not os.path.exists(path):
-        raise InputError(f"{path}: no such file")
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: not a regular file")
+    path = check_input(path)
     return formats.detect_format(path) or "geometry"
 
 
