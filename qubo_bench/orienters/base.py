@@ -16,7 +16,7 @@ from qubo_bench.instance import Instance
 from qubo_bench.mesh_measures import bounding_box_diagonal
 from solvers.component import Component
 
-__all__ = ["Orienter", "OrientResult", "face_flips_between", "extrude_polylines"]
+__all__ = ["Orienter", "OrientResult", "face_flips_between", "extrude_polylines", "surface_of", "surface_flips"]
 
 
 @dataclass
@@ -138,3 +138,25 @@ def extrude_polylines(vertices: np.ndarray, segments: np.ndarray, height: float 
     triangles[0::2] = np.column_stack([a, b, b + V])
     triangles[1::2] = np.column_stack([a, b + V, a + V])
     return vertices3, triangles, height
+
+
+def surface_of(instance):
+    """The triangles a 3D method orients: the instance's own, or its polylines extruded into quads.
+
+    Returns
+    -------
+    vertices : (V', 3) float
+    faces : (F', 3) int
+        F' = F in 3D, 2F in 2D (:func:`extrude_polylines`).
+    """
+    if instance.dim == 2:
+        vertices, faces, _ = extrude_polylines(instance.vertices, instance.faces)
+        return vertices, faces
+    return instance.vertices, instance.faces
+
+
+def surface_flips(instance, faces, oriented) -> np.ndarray:
+    """(F,) bool: the instance's faces that a 3D method reversed, from the faces of
+    :func:`surface_of` before and after (both triangles of a segment's quad move together)."""
+    flipped = face_flips_between(faces, oriented)
+    return flipped[0::2] if instance.dim == 2 else flipped

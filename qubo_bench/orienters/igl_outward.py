@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from qubo_bench.orienters.base import Orienter, extrude_polylines, face_flips_between
+from qubo_bench.orienters.base import Orienter, surface_flips, surface_of
 
 __all__ = ["IglOrientOutward"]
 
@@ -34,15 +34,9 @@ class IglOrientOutward(Orienter):
     def _orient(self, instance, seed):
         import igl
 
-        if instance.dim == 2:
-            vertices, faces, _ = extrude_polylines(instance.vertices, instance.faces)
-        else:
-            vertices, faces = instance.vertices, instance.faces
+        vertices, faces = surface_of(instance)
         vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         faces = np.ascontiguousarray(faces, dtype=np.int64)
         consistent, component = igl.bfs_orient(faces)
         outward, _ = igl.orient_outward(vertices, consistent, np.asarray(component, np.int64).reshape(-1, 1))
-        flipped = face_flips_between(faces, outward)
-        if instance.dim == 2:
-            flipped = flipped[0::2]
-        return flipped, {"n_components": int(np.max(component)) + 1}
+        return surface_flips(instance, faces, outward), {"n_components": int(np.max(component)) + 1}

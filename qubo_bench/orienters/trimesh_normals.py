@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from qubo_bench.orienters.base import Orienter, extrude_polylines, face_flips_between
+from qubo_bench.orienters.base import Orienter, surface_flips, surface_of
 
 __all__ = ["TrimeshFixNormals"]
 
@@ -31,13 +31,7 @@ class TrimeshFixNormals(Orienter):
     def _orient(self, instance, seed):
         import trimesh
 
-        if instance.dim == 2:
-            vertices, faces, _ = extrude_polylines(instance.vertices, instance.faces)
-        else:
-            vertices, faces = instance.vertices, instance.faces
+        vertices, faces = surface_of(instance)
         mesh = trimesh.Trimesh(vertices=vertices, faces=faces.copy(), process=False, validate=False)
         trimesh.repair.fix_normals(mesh, multibody=self.multibody)
-        flipped = face_flips_between(faces, np.asarray(mesh.faces))
-        if instance.dim == 2:
-            flipped = flipped[0::2]  # both triangles of a segment's quad move together
-        return flipped, {"watertight": bool(mesh.is_watertight)}
+        return surface_flips(instance, faces, np.asarray(mesh.faces)), {"watertight": bool(mesh.is_watertight)}
