@@ -28,7 +28,7 @@ from solvers.component import display_label
 from solvers.problem import IsingProblem
 from solvers.result import Result
 
-__all__ = ["run", "recompute_tolerance", "energy_tolerance", "canonical_spins", "canonical_minimizer"]
+__all__ = ["run", "recompute_tolerance", "canonical_spins", "canonical_minimizer"]
 
 
 def recompute_tolerance(problem: IsingProblem) -> float:
@@ -38,10 +38,6 @@ def recompute_tolerance(problem: IsingProblem) -> float:
     reference optimum.
     """
     return 1e-9 * max(1.0, problem.energy_scale)
-
-
-#: Former name of :func:`recompute_tolerance`.
-energy_tolerance = recompute_tolerance
 
 
 def canonical_spins(problem: IsingProblem, spins) -> np.ndarray:

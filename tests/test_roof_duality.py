@@ -8,7 +8,7 @@ import pytest
 from qubo_bench.energy_model import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.testing import random_problem
-from solvers.harness import energy_tolerance
+from solvers.harness import recompute_tolerance
 from solvers.problem import IsingProblem
 from solvers.roof_duality import condition_last_spin, roof_duality
 
@@ -16,7 +16,7 @@ from solvers.roof_duality import condition_last_spin, roof_duality
 def _minimisers(problem):
     S = np.array(list(itertools.product((-1, 1), repeat=problem.n)), dtype=np.int8)
     energies = problem.energies(S)
-    return S[energies <= energies.min() + energy_tolerance(problem)], float(energies.min())
+    return S[energies <= energies.min() + recompute_tolerance(problem)], float(energies.min())
 
 
 def test_conditioning_keeps_energies():
@@ -39,7 +39,7 @@ def test_fixed_spins_hold_in_every_minimiser(problem):
         minimisers = minimisers[minimisers[:, -1] == 1]
     for k, value in result.fixed.items():
         assert np.all(minimisers[:, k] == value)
-    assert result.lower_bound <= optimum + energy_tolerance(problem)
+    assert result.lower_bound <= optimum + recompute_tolerance(problem)
     assert 0.0 <= result.fraction_fixed <= 1.0
 
 

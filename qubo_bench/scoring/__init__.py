@@ -17,9 +17,7 @@ from qubo_bench.scoring import aggregation, from_store, metrics, text, truth
 from qubo_bench.scoring.aggregation import *  # noqa: F401,F403
 from qubo_bench.scoring.from_store import *  # noqa: F401,F403
 from qubo_bench.scoring.metrics import *  # noqa: F401,F403
-from qubo_bench.scoring.metrics import reference_tolerance as energy_tolerance  # former name
 from qubo_bench.scoring.text import *  # noqa: F401,F403
 from qubo_bench.scoring.truth import *  # noqa: F401,F403
 
-__all__ = [*aggregation.__all__, *from_store.__all__, *metrics.__all__, *text.__all__, *truth.__all__,
-           "energy_tolerance"]
+__all__ = [*aggregation.__all__, *from_store.__all__, *metrics.__all__, *text.__all__, *truth.__all__]
