@@ -3,8 +3,8 @@
 A problem may be an energy ``.npz`` (``qubo-bench assemble``), an OR-Library ``bqp`` file (one
 instance chosen with ``index``), an MQLib/rudy QUBO file, a dimod BQM file, or geometry (an
 instance ``.npz``, a mesh, an SVG drawing), which is assembled with the default energy. The
-format is recognised from the content (:func:`solvers.formats.detect_format`); anything else
-is treated as geometry.
+format is recognised from the content and read by :func:`solvers.formats.read_problem`; anything
+else is treated as geometry.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 
 from qubo_bench.errors import InputError
+from qubo_bench.paths import check_input
 from solvers import formats
 from solvers.problem import IsingProblem
 
@@ -20,11 +21,7 @@ __all__ = ["load_problem", "problem_format"]
 
 def problem_format(path) -> str:
     """"energy-npz", "bqm", "orlib", "mqlib" or "geometry" for the file at ``path``."""
-    path = os.fspath(path)
-    if not os.path.exists(path):
-        raise InputError(f"{path}: no such file")
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: not a regular file")
+    path = check_input(path)
     return formats.detect_format(path) or "geometry"
 
 
@@ -52,18 +49,12 @@ def load_problem(path, *, index: int | None = None, method: str | None = None, e
         raise InputError(f"--index applies to OR-Library files only; {path} is {kind}")
     if (method is not None or eps is not None) and kind != "geometry":
         raise InputError(f"--method/--eps apply to geometry only; {path} is already a problem ({kind})")
+    if kind == "geometry":
+        return _assemble_geometry(path, method=method, eps=eps)
     try:
-        if kind == "energy-npz":
-            return formats.read_energy_npz(path)
-        if kind == "bqm":
-            return formats.read_bqm(path)
-        if kind == "orlib":
-            return formats.read_orlib(path, index=index)
-        if kind == "mqlib":
-            return formats.read_mqlib(path)
+        return formats.read_problem(path, kind, index=index)
     except formats.ProblemFileError as exc:
         raise InputError(str(exc)) from None
-    return _assemble_geometry(path, method=method, eps=eps)
 
 
 def _assemble_geometry(path, *, method, eps) -> IsingProblem:

@@ -24,20 +24,14 @@ import sqlite3
 import threading
 import time
 
-from qubo_bench.campaign.environment import environment_info
-from qubo_bench.campaign.leases import LEASE_HEARTBEAT, Leases
-from qubo_bench.campaign.store_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION,
-                                              WALL_CLOCK_COLUMNS, inspect_store, sqlite_uri, without_wall_clock)
+from qubo_bench.campaign.leases import Leases
+from qubo_bench.campaign.store_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION, inspect_store,
+                                              read_only_uri)
 from qubo_bench.errors import InputError
 
-__all__ = ["ResultStore", "encode_spins", "decode_spins",
-           # re-exported from their homes (store_schema, environment, leases), for older imports
-           "inspect_store", "RUN_COLUMNS", "WALL_CLOCK_COLUMNS", "without_wall_clock", "INSTANCE_COLUMNS",
-           "SCHEMA_VERSION", "environment_info", "LEASE_HEARTBEAT"]
+__all__ = ["ResultStore", "encode_spins", "decode_spins"]
 
 _JSON_COLUMNS = ("params", "trace", "info")
-#: The old private name of :func:`~qubo_bench.campaign.store_schema.sqlite_uri` (the refs branch's bounds.py uses it).
-_sqlite_uri = sqlite_uri
 
 
 def encode_spins(spins) -> str | None:
@@ -92,10 +86,7 @@ class ResultStore(Leases):
             raise InputError(f"{self.path}: an empty file, not a qubo-bench results database; left unchanged")
         try:
             if readonly:
-                # No -wal file: no connection is open on it, so read it as immutable, which leaves
-                # no -wal/-shm files behind (a plain mode=ro connection would create and keep them).
-                query = {"mode": "ro"} if os.path.exists(self.path + "-wal") else {"mode": "ro", "immutable": "1"}
-                self._conn = sqlite3.connect(sqlite_uri(self.path, **query), uri=True, timeout=30.0,
+                self._conn = sqlite3.connect(read_only_uri(self.path), uri=True, timeout=30.0,
                                              isolation_level=None, check_same_thread=False)
                 self._conn.row_factory = sqlite3.Row
                 self._conn.execute("SELECT COUNT(*) FROM runs").fetchone()
@@ -149,7 +140,7 @@ class ResultStore(Leases):
         self._insert("instances", INSTANCE_COLUMNS, row)
 
     def record_environment(self, environment: dict) -> str:
-        """Store an :func:`environment_info` dict once; return its id."""
+        """Store an :func:`~qubo_bench.campaign.environment.environment_info` dict once; return its id."""
         key = environment["environment_id"]
         if key not in self._known_environments:
             self._insert("environments", ("environment_id", "python", "platform", "machine", "packages"), environment)
@@ -187,16 +178,24 @@ class ResultStore(Leases):
 
     # -------------------------------------------------------------------------- reading
 
+    def _read(self, sql: str, args=(), *, json_columns=(), flags=()) -> list:
+        """The rows of ``sql`` as dicts: ``json_columns`` decoded, ``flags`` (0/1) as bool, NULL as None."""
+        with self._lock:
+            records = self._conn.execute(sql, args).fetchall()
+        rows = []
+        for record in records:
+            row = dict(record)
+            for column in json_columns:
+                row[column] = json.loads(row[column]) if row[column] else None
+            for column in flags:
+                row[column] = None if row[column] is None else bool(row[column])
+            rows.append(row)
+        return rows
+
     def reference_optima(self) -> dict:
         """``instance_key -> {energy, proven, run_key, solver, updated_at}`` as last stored."""
-        result = {}
-        with self._lock:
-            records = self._conn.execute("SELECT * FROM reference_optima").fetchall()
-        for r in records:
-            row = dict(r)
-            row["proven"] = bool(row["proven"])
-            result[row.pop("instance_key")] = row
-        return result
+        return {row.pop("instance_key"): row
+                for row in self._read("SELECT * FROM reference_optima", flags=("proven",))}
 
     def finished_run_keys(self) -> set:
         """Keys of every stored run (these are skipped when a campaign resumes)."""
@@ -209,46 +208,19 @@ class ResultStore(Leases):
 
     def runs(self, campaign: str | None = None) -> list:
         """Run records as dicts, JSON columns decoded; optionally only one campaign's."""
-        sql = "SELECT * FROM runs"
-        args = ()
-        if campaign is not None:
-            sql, args = sql + " WHERE campaign = ?", (campaign,)
-        rows = []
-        with self._lock:
-            records = self._conn.execute(sql + " ORDER BY family, instance, solver, seed, run_key", args).fetchall()
-        for r in records:
-            row = dict(r)
-            for column in _JSON_COLUMNS:
-                row[column] = json.loads(row[column]) if row[column] is not None else None
-            for column in ("proven_optimal", "truth_mismatch"):
-                row[column] = None if row[column] is None else bool(row[column])
-            rows.append(row)
-        return rows
+        where, args = ("", ()) if campaign is None else (" WHERE campaign = ?", (campaign,))
+        return self._read(f"SELECT * FROM runs{where} ORDER BY family, instance, solver, seed, run_key", args,
+                          json_columns=_JSON_COLUMNS, flags=("proven_optimal", "truth_mismatch"))
 
     def instances(self) -> dict:
         """``instance_key -> record`` for every stored instance."""
-        result = {}
-        with self._lock:
-            records = self._conn.execute("SELECT * FROM instances").fetchall()
-        for r in records:
-            row = dict(r)
-            row["has_truth"] = bool(row["has_truth"])
-            for column in ("source", "meta"):
-                row[column] = json.loads(row[column]) if row[column] else None
-            result[row["instance_key"]] = row
-        return result
+        rows = self._read("SELECT * FROM instances", json_columns=("source", "meta"), flags=("has_truth",))
+        return {row["instance_key"]: row for row in rows}
 
     def environments(self) -> dict:
         """``environment_id -> record`` (machine and packages decoded)."""
-        result = {}
-        with self._lock:
-            records = self._conn.execute("SELECT * FROM environments").fetchall()
-        for r in records:
-            row = dict(r)
-            row["machine"] = json.loads(row["machine"])
-            row["packages"] = json.loads(row["packages"])
-            result[row["environment_id"]] = row
-        return result
+        rows = self._read("SELECT * FROM environments", json_columns=("machine", "packages"))
+        return {row["environment_id"]: row for row in rows}
 
 
 def _json_default(value):
