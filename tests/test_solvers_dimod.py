@@ -159,7 +159,7 @@ def test_chunks_never_outgrow_the_safe_bound(monkeypatch):
     from solvers.base import Deadline
     from solvers.dimod_adapters import SteepestDescentSolver
 
-    clock = _SteppingClock(0.0)
+    clock = SteppingClock(0.0)
     monkeypatch.setattr(Deadline, "clock", staticmethod(clock))
     real = SteepestDescentSolver()._sampler()
     sizes = []
@@ -206,7 +206,7 @@ def test_tabu_time_limit_keeps_the_untimed_reads(monkeypatch):
     solver = TabuSolver(num_reads=12, num_restarts=1, coefficient_z_first=50, lower_bound_z=500)
     untimed = solver.solve(problem, seed=2)
     assert len(set(untimed.info["read_energies"])) >= 1 and untimed.info["reads_done"] == 12
-    monkeypatch.setattr(Deadline, "clock", staticmethod(_SteppingClock(0.25)))
+    monkeypatch.setattr(Deadline, "clock", staticmethod(SteppingClock(0.25)))
     timed = solver.solve(problem, time_limit=4.0, seed=2)
     done = timed.info["reads_done"]
     assert timed.status == "timeout" and 1 <= done < 12
