@@ -178,3 +178,30 @@ def test_every_campaign_rule_message_is_recognised_as_a_rule_skip():
     for reason in reasons:
         assert scale.is_rule_skip({"status": "skipped", "message": reason}), reason
     assert not scale.is_rule_skip({"status": "skipped", "message": "exhaustive search refuses n = 100 > max_n = 36"})
+
+
+def test_difficulty_verdicts_count_solvers_that_ran_and_read_the_certificate():
+    def runs_of(key, family, solver, energies, **extra):
+        return [_run(instance_key=key, family=family, solver_name=solver, energy=e, reference_energy=1.0,
+                     trace=[(0.5, e)], **extra) for e in energies]
+
+    runs = (runs_of("a", "easy", "neal", [1.0, 1.0]) + runs_of("a", "easy", "tabu", [1.0, 1.0])
+            + runs_of("a", "easy", "spectral", [2.0, 2.0])
+            + [_run(instance_key="a", family="easy", solver_name="cpsat", status="skipped", energy=None,
+                    message="cpsat declines")] * 2
+            + runs_of("b", "hard", "neal", [1.0, 3.0]) + runs_of("b", "hard", "tabu", [2.0, 2.0])
+            + runs_of("c", "mixed", "neal", [1.0, 2.0]) + runs_of("c", "mixed", "tabu", [2.0, 1.0])
+            + runs_of("c", "mixed", "rank2", [1.0, 1.0]) + runs_of("c", "mixed", "spectral", [3.0, 3.0]))
+    for run in runs:  # scoring's fields: E* = 1 everywhere; a bound certifies "a" only
+        run["reached"] = run["status"] == "ok" and run["energy"] == 1.0
+        run["certified_gap"] = {"a": 0.0, "b": 0.5}.get(run["instance_key"], math.nan) if run["reached"] else math.nan
+    rows = scale.difficulty_rows(scale.best_energy_rows(runs, {}), runs)
+    by_family = {row["family"]: row for row in rows}
+    assert by_family["easy"]["verdict"] == "easy"
+    assert by_family["easy"]["always"] == ["neal", "tabu"] and by_family["easy"]["declined"] == ["cpsat"]
+    assert by_family["easy"]["ran"] == ["neal", "spectral", "tabu"] and by_family["easy"]["certified_gap"] == 0.0
+    assert by_family["hard"]["verdict"] == "hard" and by_family["hard"]["ever"] == ["neal"]
+    assert by_family["hard"]["certified_gap"] == 0.5
+    # Three of four reach E* in some run, only rank2 in every run: neither easy nor hard.
+    assert by_family["mixed"]["verdict"] == "mixed" and by_family["mixed"]["always"] == ["rank2"]
+    assert math.isnan(by_family["mixed"]["certified_gap"])

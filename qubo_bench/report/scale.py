@@ -40,6 +40,7 @@ __all__ = [
     "best_energy_rows",
     "winner_rows",
     "gap_pivot_rows",
+    "difficulty_rows",
 ]
 
 #: Campaigns whose runs the scale sections describe (``scale``, ``scale-small``, ...).
@@ -263,3 +264,56 @@ def gap_pivot_rows(best_rows) -> tuple:
         for solver in solvers:
             row.setdefault(solver, math.nan)
     return solvers, rows
+
+
+def difficulty_rows(best_rows, runs) -> list:
+    """Per (family, size): how hard the instance was for the solvers, and whether E* is certified.
+
+    A solver *ran* when at least one of its runs returned a solution (declines and failures do not
+    count). The instance is **easy** when at least half of the solvers that ran reached E* in every
+    run and at least two did, **hard** when at most one solver reached E* in any run, and **mixed**
+    otherwise.
+
+    Parameters
+    ----------
+    best_rows : list of dict
+        :func:`best_energy_rows`.
+    runs : list of dict
+        The scored runs (:func:`scale_runs`), for the certified gaps of E* (``certified_gap`` of a
+        run at E*; absent without a stored bound).
+
+    Returns
+    -------
+    list of dict
+        ``family``, ``size``, ``n``, ``verdict`` (easy, mixed, hard), ``ran`` (solvers with a
+        solution), ``always`` (solvers at E* in every run), ``ever`` (solvers at E* in some run),
+        ``declined`` (solvers with no solution), ``certified_gap`` (of E* against the stored lower
+        bound; NaN without one), sorted by family, then size.
+    """
+    certified = {}
+    for run in runs:
+        gap = run.get("certified_gap")
+        if run.get("reached") and not is_missing(gap):
+            key = run["instance_key"]
+            certified[key] = min(certified.get(key, math.inf), float(gap))
+    key_of = {(r.get("family"), nominal_size(int(r["n"])), int(r["n"])): r["instance_key"] for r in runs}
+    groups = defaultdict(list)
+    for row in best_rows:
+        groups[(row["family"], row["size"], row["n"])].append(row)
+    out = []
+    for (family, size, n), rows in sorted(groups.items(), key=lambda kv: (kv[0][0] or "", kv[0][1], kv[0][2])):
+        ran = sorted(r["solver"] for r in rows if r["runs"] > r["declined"] + r["failed"])
+        always = sorted(r["solver"] for r in rows if r["solver"] in ran and r["reached"] >= 1.0)
+        ever = sorted(r["solver"] for r in rows if r["solver"] in ran and r["reached"] > 0.0)
+        if len(always) >= 2 and 2 * len(always) >= len(ran):
+            verdict = "easy"
+        elif len(ever) <= 1:
+            verdict = "hard"
+        else:
+            verdict = "mixed"
+        out.append({
+            "family": family, "size": size, "n": n, "verdict": verdict, "ran": ran, "always": always,
+            "ever": ever, "declined": sorted(r["solver"] for r in rows if r["solver"] not in ran),
+            "certified_gap": certified.get(key_of.get((family, size, n)), math.nan),
+        })
+    return out

@@ -13,6 +13,8 @@ from qubo_bench.report import scale
 from qubo_bench.report.curves_data import Curve
 from qubo_bench.report.figures import finish_axes, new_figure, save_figure, series_colors
 from qubo_bench.report.writers import Column, Table, to_markdown, write_table
+from qubo_bench.scoring.certificates import CERTIFIED_RTOL
+from qubo_bench.values import text_cell
 
 __all__ = ["scale_sections", "draw_time_to_target", "best_energy_table", "winner_table", "gap_table"]
 
@@ -87,6 +89,28 @@ def _wins_by_size(winners) -> list:
     return lines
 
 
+def _difficulty_lines(rows) -> list:
+    """One Markdown line per family: its verdict at each size, who reached E*, and E*'s certificate."""
+    by_family = {}
+    for row in rows:
+        by_family.setdefault(row["family"], []).append(row)
+    lines = []
+    for family, family_rows in by_family.items():
+        parts = []
+        for row in family_rows:
+            who = ", ".join(row["always"]) or ", ".join(row["ever"]) or "no solver"
+            how = "every run of" if row["always"] else "some runs of" if row["ever"] else ""
+            text = f"n = {row['n']}: **{row['verdict']}** (E* in {how} {who}; {len(row['ran'])} solvers ran"
+            if row["declined"]:
+                text += f", declined or failed: {', '.join(row['declined'])}"
+            gap = row["certified_gap"]
+            if gap == gap:  # a stored bound
+                text += "; E* certified optimal" if gap <= CERTIFIED_RTOL else f"; E* within {text_cell(gap)} of the bound"
+            parts.append(text + ")")
+        lines.append(f"- {family}: " + "; ".join(parts) + ".")
+    return lines
+
+
 def scale_sections(scored_runs, instances, out_dir, *, prefix: str = scale.SCALE_CAMPAIGN_PREFIX) -> dict:
     """Write the scale figures and tables under ``out_dir`` and return their Markdown.
 
@@ -115,6 +139,11 @@ def scale_sections(scored_runs, instances, out_dir, *, prefix: str = scale.SCALE
              f"{len(runs)} solver runs of the scale campaign ({len({r['instance_key'] for r in runs})} instances); "
              "every solver had the same time limit at each size (see the campaign table below).", ""]
     lines += _wins_by_size(winners) + [""]
+    lines += ["### Where the instances are easy and where they are hard", "",
+              "Easy: at least half of the solvers that returned a solution (and at least two) reached E* in "
+              "every run; hard: at most one solver reached E* in any run; mixed: in between. The certificate "
+              "is the stored lower bound (`run --bounds`); without one, E* is only the best energy found.", ""]
+    lines += _difficulty_lines(scale.difficulty_rows(best, runs)) + [""]
     for size in sorted({scale.nominal_size(int(r["n"])) for r in runs}):
         for target in scale.TARGETS:
             curve = scale.time_to_target_curve(runs, size, target)
