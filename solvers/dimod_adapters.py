@@ -396,9 +396,10 @@ TABU_CONVERSION_RATE = 1.5e7
 
 #: Dense entries (n²) per second of the set-up of one tabu read outside its ``timeout`` (the C++
 #: search copies the matrix twice, allocates and fills an n × n coefficient matrix; dimod
-#: evaluates the start and the result): 16 s per read at n = 10⁴ (6·10⁶/s), 0.45 s at 3 000
-#: (2·10⁷/s), load ~3.
-TABU_READ_SETUP_RATE = 1e7
+#: evaluates the start and the result): 16–25 s per read at n = 10⁴ (4–6·10⁶/s; a default
+#: read with a 60 s limit ended at 68 s with 10⁷/s here), 0.45 s at 3 000 (2·10⁷/s), load 3–5.
+#: After the first read, the largest measured overhead replaces it.
+TABU_READ_SETUP_RATE = 5e6
 
 
 def _tabu_sampler():

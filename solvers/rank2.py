@@ -32,10 +32,16 @@ from solvers.bounds import homogenized_matrix
 from solvers.memory import require_memory
 from solvers.problem import IsingProblem
 
-__all__ = ["Rank2Solver"]
+__all__ = ["Rank2Solver", "CUT_RATE"]
 
 #: Sweeps per kernel call (the time limit is checked between calls).
 _CHUNK = 10
+
+#: Dense entries (m²) per second of one cut (Procedure-CUT, O(m²), then the one-flip descent),
+#: which no time limit interrupts: the minimisation stops while one cut is left before the limit,
+#: at this rate until the first cut is measured, then at the slowest measured. At n = 10⁴ the first
+#: cut took ~7 s (1.4·10⁷/s, load 5) and a 60 s limit ended at 67.5 s without the reserve.
+CUT_RATE = 1e7
 
 
 class Rank2Solver(Solver):
@@ -73,12 +79,23 @@ class Rank2Solver(Solver):
         # One restart: the kernels compile on the first, and a campaign may ask for unbounded restarts.
         self.with_params(restarts=1).solve(IsingProblem(np.array([[0.0, 1.0, 0.5], [1.0, 0.0, -1.0], [0.5, -1.0, 0.0]]), [0.1, 0, 0]), seed=0)
 
-    def _minimize(self, M, theta, deadline) -> None:
-        """Sweeps in chunks, so the time limit is checked during long minimisations."""
-        left = self.max_sweeps
-        while left > 0 and not deadline.expired():
+    def skip_time_limit(self, problem: IsingProblem, time_limit: float) -> tuple[bool, str]:
+        """Decline when one cut of the homogenised matrix cannot fit (a priori, :data:`CUT_RATE`)."""
+        m = problem.n + (1 if problem.has_linear else 0)
+        seconds = float(m) ** 2 / CUT_RATE
+        if seconds <= time_limit:
+            return False, ""
+        return True, (f"rank2: one cut (Procedure-CUT and descent on {m} × {m}) is expected to take ~{seconds:.3g} s "
+                      f"(at {CUT_RATE:.3g} entries/s), more than the time limit of {time_limit:g} s")
+
+    def _minimize(self, M, theta, deadline, reserve: float) -> None:
+        """Sweeps in chunks while a chunk and one cut (``reserve`` seconds) fit before the limit."""
+        left, slowest = self.max_sweeps, 0.0
+        while left > 0 and deadline.remaining() > reserve + slowest:
+            began = deadline.elapsed()
             chunk = min(left, _CHUNK)
             _, done = coordinate_sweeps(M, theta, chunk, self.rtol)
+            slowest = max(slowest, deadline.elapsed() - began)
             left -= done
             if done < chunk:
                 break
@@ -96,14 +113,18 @@ class Rank2Solver(Solver):
         trace = []
         cuts = 0
         status = "ok"
+        cut_seconds = float(m) ** 2 / CUT_RATE  # a priori until a cut is measured
+        measured = []
         for restart in range(self.restarts):
             theta = rng.uniform(0.0, 2.0 * np.pi, m)
             failures = 0
             while failures <= self.max_failures:
-                self._minimize(M, theta, deadline)
+                self._minimize(M, theta, deadline, max(measured) if measured else cut_seconds)
+                began = deadline.elapsed()
                 t, value = best_cut(M, theta)
                 if self.local_search:
                     value, _ = one_flip_descent(M, t)
+                measured.append(deadline.elapsed() - began)
                 cuts += 1
                 if not trace or value < best_value - 1e-12 * (1.0 + abs(best_value)):
                     best_value, best_t = value, t.copy()
@@ -111,8 +132,8 @@ class Rank2Solver(Solver):
                     failures = 0
                 else:
                     failures += 1
-                if deadline.expired():
-                    status = "timeout"
+                if deadline.time_limit is not None and deadline.remaining() <= max(measured):
+                    status = "timeout"  # another cut is not expected to end in time
                     break
                 # Perturb the best cut found so far (its angles are 0 or π).
                 theta = np.where(best_t > 0, 0.0, np.pi) + self.perturbation * np.pi * rng.uniform(-1.0, 1.0, m)

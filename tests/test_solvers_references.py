@@ -118,6 +118,40 @@ def test_rank2_trace_ends_at_the_returned_energy():
 
 
 @pytest.mark.skipif(not HAVE_GUROBI, reason="gurobipy is not installed")
+def test_rank2_keeps_one_cut_before_the_limit(monkeypatch):
+    """A fake clock moved only by the kernels (a chunk of sweeps 1 s, a cut 5 s): no cut starts
+    that the slowest cut so far says would end after the limit."""
+    from solvers import rank2
+    from solvers.base import Deadline
+
+    clock = {"now": 0.0}
+    monkeypatch.setattr(Deadline, "clock", staticmethod(lambda: clock["now"]))
+
+    def slow(kernel, seconds):
+        def call(*args):
+            clock["now"] += seconds
+            return kernel(*args)
+        return call
+
+    monkeypatch.setattr(rank2, "coordinate_sweeps", slow(rank2.coordinate_sweeps, 1.0))
+    monkeypatch.setattr(rank2, "best_cut", slow(rank2.best_cut, 5.0))
+    monkeypatch.setattr(rank2, "CUT_RATE", 30.0**2 / 5.0)  # the a-priori cut: 5 s too
+    problem = random_problem(30, seed=1, linear=False)
+    result = Rank2Solver(restarts=10**6).solve(problem, time_limit=43.0, seed=0)
+    assert result.status == "timeout" and result.info["cuts"] >= 2
+    assert result.wall_time <= 43.0  # without the reserve the last cut would end after the limit
+    assert result.energy == pytest.approx(problem.energy(result.spins))
+
+
+def test_rank2_declines_when_one_cut_cannot_fit():
+    from solvers.rank2 import CUT_RATE
+
+    problem = random_problem(300, seed=1)
+    skipped, reason = Rank2Solver().skip_time_limit(problem, 0.5 * 300**2 / CUT_RATE)
+    assert skipped and "one cut" in reason
+    assert Rank2Solver().skip_time_limit(problem, 2 * 300**2 / CUT_RATE) == (False, "")
+
+
 def test_gurobi_timeout_keeps_incumbent_and_bound():
     from solvers.gurobi import GurobiSolver
 
