@@ -241,7 +241,8 @@ def _wrapper_cases(n: int):
     """(label, solver, raw sampler, raw keywords) with the same parameters on both sides."""
     from dwave.samplers import SimulatedAnnealingSampler, SteepestDescentSolver as RawSteepest, TabuSampler
 
-    from solvers.dimod_adapters import SteepestDescentSolver, TabuSolver
+    from solvers.steepest_descent import SteepestDescentSolver
+    from solvers.tabu import TabuSolver
 
     reads = 100 if n <= 250 else 10
     neal_solver = NealSolver(num_reads=reads, num_sweeps=1000)
@@ -314,7 +315,8 @@ def dense_gaussian(n: int, seed: int):
 
 
 def _scale_solvers():
-    from solvers.dimod_adapters import SteepestDescentSolver, TabuSolver
+    from solvers.steepest_descent import SteepestDescentSolver
+    from solvers.tabu import TabuSolver
 
     from solvers.rank2 import Rank2Solver
 
@@ -543,7 +545,7 @@ def _time_to_target(solver, problem, target, budget, seed) -> float:
 
 
 def bench_references(args) -> None:
-    from solvers.dimod_adapters import TabuSolver
+    from solvers.tabu import TabuSolver
     from solvers.rank2 import Rank2Solver
 
     known = _orlib_best(args)

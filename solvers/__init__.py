@@ -2,7 +2,7 @@
 
 The package namespace holds the interface only; built-in solvers live in their own modules
 (``solvers.exhaustive``, ``solvers.neal``, ``solvers.cpsat``, ``solvers.spectral``,
-``solvers.dimod_adapters``) and are reached through :mod:`solvers.registry`, so a missing
+``solvers.tabu``, ``solvers.steepest_descent``, ``solvers.dimod_solver``) and are reached through :mod:`solvers.registry`, so a missing
 optional dependency only affects the solver that needs it.
 """
 

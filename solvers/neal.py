@@ -33,7 +33,7 @@ import neal
 import numpy as np
 
 from solvers._params import ParameterError, check_float, check_int
-from solvers.dimod_adapters import PresetStartsMixin, SamplerSolver, num_couplings
+from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, num_couplings
 
 __all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "reads_per_call", "call_seeds", "SWEEP_WORK",
            "ASSUMED_UPDATE_RATE", "HOT_UPDATE_RATE", "STATE_BYTES_PER_CALL"]
@@ -220,7 +220,7 @@ class NealSolver(SamplerSolver):
         return {"num_sweeps": self.sweeps_for(problem, deadline.time_limit), "beta_range": beta_range}
 
     def _sample(self, sampler, bqm, problem, *, seed, deadline):
-        from solvers.dimod_adapters import _repeat_samples
+        from solvers.dimod_sampling import repeat_samples
 
         kwargs = self._sample_kwargs(problem, deadline)
         pacer = _ReadPacer(deadline)
@@ -235,7 +235,7 @@ class NealSolver(SamplerSolver):
             sampleset = sampler.sample(bqm, num_reads=size, seed=call_seed, initial_states=(states, range(problem.n)),
                                        **kwargs)
             del states
-            blocks.append(_repeat_samples(sampleset, problem.n))
+            blocks.append(repeat_samples(sampleset, problem.n))
             chunks.append((deadline.elapsed(), len(blocks[-1])))
             if len(blocks[-1]) < size:
                 break  # interrupted

@@ -7,7 +7,7 @@ from the coefficients, geometric); it is offered too so the two can be compared.
 
 SQA's ``beta`` and ``gamma`` are absolute, so the problem is first scaled to a largest coupling
 or field of 1 (the spins are the same; energies are recomputed from the unscaled problem). Both
-run through :class:`solvers.dimod_adapters.SamplerSolver`: reads in chunks so the time limit
+run through :class:`solvers.dimod_sampling.SamplerSolver`: reads in chunks so the time limit
 is honoured, every read's energy recomputed from the problem (``info['read_energies']``).
 """
 
@@ -17,7 +17,7 @@ import numpy as np
 
 from solvers._params import check_float, check_int
 from solvers.base import Deadline, SolverOutput
-from solvers.dimod_adapters import SamplerSolver, sample_in_chunks
+from solvers.dimod_sampling import SamplerSolver, sample_in_chunks
 from solvers.problem import IsingProblem
 
 __all__ = ["OpenJijSQASolver", "OpenJijSASolver"]

@@ -34,6 +34,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg
+from threadpoolctl import threadpool_limits
 
 from solvers._params import check_bool, check_choice, check_int
 from solvers.memory import require_memory
@@ -188,7 +189,10 @@ class SpectralSolver(Solver):
                 del C
             else:
                 M = C
-            return scipy.linalg.eigh(M, subset_by_index=[0, k - 1])
+            # One BLAS thread: LAPACK's multithreaded eigensolver on a few hundred rows spins on a
+            # busy machine (0.9 s median, 2.6 s worst at n = 400, load 7.6, against 0.04 s).
+            with threadpool_limits(limits=1, user_api="blas"):
+                return scipy.linalg.eigh(M, subset_by_index=[0, k - 1])
         Q, d, half_h = problem.Q, problem.diagonal(), 0.5 * problem.h
 
         last = {}

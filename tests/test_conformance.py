@@ -4,7 +4,9 @@ import pytest
 
 from qubo_bench.testing import CHECKS, check_agrees_with_exhaustive, parametrize_with_checks
 from solvers.cpsat import CPSATSolver
-from solvers.dimod_adapters import DimodSolver, SteepestDescentSolver, TabuSolver
+from solvers.dimod_solver import DimodSolver
+from solvers.steepest_descent import SteepestDescentSolver
+from solvers.tabu import TabuSolver
 from solvers.exhaustive import ExhaustiveSolver
 from solvers.neal import NealSolver
 from solvers.registry import BUILTIN_SOLVERS

@@ -9,8 +9,11 @@ import pytest
 from fake_clock import SteppingClock
 
 from qubo_bench.testing import brute_force, random_problem
-from solvers.dimod_adapters import DimodSolver, SolverSampler, as_sampler
+from solvers.dimod_solver import DimodSolver
 from solvers.exhaustive import ExhaustiveSolver
+from solvers.solver_sampler import SolverSampler, as_sampler
+from solvers.steepest_descent import SteepestDescentSolver
+from solvers.tabu import TabuSolver
 
 
 @dimod.testing.load_sampler_bqm_tests(SolverSampler(ExhaustiveSolver()))
@@ -77,7 +80,7 @@ def test_dimod_solver_checks_its_parameters():
 
 def test_steepest_descent_reads_do_not_depend_on_the_chunking(monkeypatch):
     from solvers.base import Deadline
-    from solvers.dimod_adapters import SteepestDescentSolver
+    from solvers.steepest_descent import SteepestDescentSolver
 
     problem = random_problem(30, seed=8, linear=False)
     solver = SteepestDescentSolver(num_reads=40)
@@ -97,7 +100,7 @@ def test_steepest_descent_reads_do_not_depend_on_the_chunking(monkeypatch):
 def test_tabu_budget_is_deterministic_and_the_time_limit_reaches_timeout(monkeypatch):
     from dwave.samplers import TabuSampler
 
-    from solvers.dimod_adapters import TabuSolver
+    from solvers.tabu import TabuSolver
 
     problem = random_problem(14, seed=9)
     solver = TabuSolver(num_reads=6, num_restarts=2, coefficient_z_first=100, lower_bound_z=2000)
@@ -142,7 +145,7 @@ def test_memory_beyond_the_machine_is_a_skip(monkeypatch):
 
 
 def test_reads_that_fit_is_a_safe_bound():
-    from solvers.dimod_adapters import _reads_that_fit
+    from solvers.dimod_sampling import _reads_that_fit
 
     assert _reads_that_fit([(1, 2.0)], 10.0) == 5  # all charged to the reads
     assert _reads_that_fit([(1, 1.01), (2, 1.02)], 10.0) == 19  # a line would say 0.01 s per read: 900
@@ -157,7 +160,7 @@ def test_chunks_never_outgrow_the_safe_bound(monkeypatch):
     import dimod
 
     from solvers.base import Deadline
-    from solvers.dimod_adapters import SteepestDescentSolver
+    from solvers.steepest_descent import SteepestDescentSolver
 
     clock = SteppingClock(0.0)
     monkeypatch.setattr(Deadline, "clock", staticmethod(clock))
@@ -185,7 +188,7 @@ def test_chunks_never_outgrow_the_safe_bound(monkeypatch):
     assert result.info["reads_done"] > 1000 and sizes[:3] == sorted(sizes[:3])  # calls grow as the setup amortises
 
 def test_steepest_descent_does_not_start_a_read_that_cannot_fit(monkeypatch):
-    from solvers.dimod_adapters import SteepestDescentSolver
+    from solvers.steepest_descent import SteepestDescentSolver
 
     from solvers.base import SolverSkipped
 
@@ -200,7 +203,7 @@ def test_steepest_descent_does_not_start_a_read_that_cannot_fit(monkeypatch):
 
 def test_tabu_time_limit_keeps_the_untimed_reads(monkeypatch):
     from solvers.base import Deadline
-    from solvers.dimod_adapters import TabuSolver
+    from solvers.tabu import TabuSolver
 
     problem = random_problem(30, seed=4)
     solver = TabuSolver(num_reads=12, num_restarts=1, coefficient_z_first=50, lower_bound_z=500)
@@ -216,7 +219,7 @@ def test_tabu_time_limit_keeps_the_untimed_reads(monkeypatch):
 def test_tabu_converts_its_qubo_once_per_solve(monkeypatch):
     from dwave.samplers import TabuSampler
 
-    from solvers.dimod_adapters import TabuSolver
+    from solvers.tabu import TabuSolver
 
     calls = []
     original = TabuSampler._bqm_to_tabu_qubo
@@ -233,7 +236,7 @@ def test_tabu_converts_its_qubo_once_per_solve(monkeypatch):
 def test_preset_starts_skip_the_energy_of_every_start(monkeypatch):
     import dimod
 
-    from solvers.dimod_adapters import SteepestDescentSolver
+    from solvers.steepest_descent import SteepestDescentSolver
 
     problem = random_problem(25, seed=3)
     expected = SteepestDescentSolver(num_reads=30).solve(problem, seed=1)
@@ -248,17 +251,17 @@ def test_preset_starts_skip_the_energy_of_every_start(monkeypatch):
 
 def test_setup_that_cannot_fit_is_a_time_limit_skip(monkeypatch):
     """A-priori costs decide (no clock): the BQM build, the conversion and one read."""
-    import solvers.dimod_adapters as adapters
+    import solvers.dimod_sampling as sampling
     from solvers.base import SolverSkipped
     from solvers.harness import run
     from solvers.neal import NealSolver
 
     problem = random_problem(100, seed=0)  # 4 950 couplings, 10⁴ dense entries
-    neal, tabu, descent = NealSolver(), adapters.TabuSolver(), adapters.SteepestDescentSolver()
+    neal, tabu, descent = NealSolver(), TabuSolver(), SteepestDescentSolver()
     for solver in (neal, tabu, descent):
         assert solver.skip_time_limit(problem, 10.0) == (False, "")
     assert tabu.skip_time_limit(problem, 1e-4)[0] and descent.skip_time_limit(problem, 1e-4)[0]
-    monkeypatch.setattr(adapters, "BQM_BUILD_RATE", 1e3)  # 10 s for this BQM
+    monkeypatch.setattr(sampling, "BQM_BUILD_RATE", 1e3)  # 10 s for this BQM
     skipped, reason = neal.skip_time_limit(problem, 5.0)
     assert skipped and "BQM build (~10 s)" in reason and "time limit of 5 s" in reason
     assert not neal.skip_time_limit(problem, 20.0)[0]
@@ -267,8 +270,8 @@ def test_setup_that_cannot_fit_is_a_time_limit_skip(monkeypatch):
     with pytest.raises(SolverSkipped, match="BQM build"):
         neal.solve(problem, time_limit=5.0, seed=0)
     assert neal.solve(problem, seed=0, ).status == "ok"  # no time limit: no such skip
-    monkeypatch.setattr(adapters, "BQM_BUILD_RATE", 1e7)
-    monkeypatch.setattr(adapters, "SAMPLER_CONVERSION_RATE", 1e3)  # 4.95 s
+    monkeypatch.setattr(sampling, "BQM_BUILD_RATE", 1e7)
+    monkeypatch.setattr(sampling, "SAMPLER_CONVERSION_RATE", 1e3)  # 4.95 s
     assert descent.skip_time_limit(problem, 4.0)[0] and not descent.skip_time_limit(problem, 6.0)[0]
 
 
