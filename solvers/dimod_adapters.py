@@ -260,6 +260,10 @@ class SamplerSolver(Solver):
             return True, str(exc)
         return False, ""
 
+    def build_seconds(self, problem: IsingProblem) -> float:
+        """A-priori seconds to build the model handed to the sampler (the BQM)."""
+        return bqm_build_seconds(problem)
+
     def setup_seconds(self, problem: IsingProblem) -> float:
         """A-priori seconds of the sampler's own model conversion at its first call."""
         return num_couplings(problem) / SAMPLER_CONVERSION_RATE
@@ -272,12 +276,12 @@ class SamplerSolver(Solver):
         """Decline when the BQM build, the sampler's conversion and one read, none of which a
         time limit can interrupt, are not expected to end in ``time_limit`` (a-priori rates:
         :data:`BQM_BUILD_RATE`, :data:`SAMPLER_CONVERSION_RATE`, the solver's read model)."""
-        build, setup = bqm_build_seconds(problem), self.setup_seconds(problem)
+        build, setup = self.build_seconds(problem), self.setup_seconds(problem)
         read = self.first_read_seconds(problem, time_limit)
         if build + setup + read <= time_limit:
             return False, ""
         return True, (
-            f"{self.name}: the BQM build (~{build:.3g} s), the sampler's model conversion (~{setup:.3g} s) and one "
+            f"{self.name}: the model build (~{build:.3g} s), the sampler's model conversion (~{setup:.3g} s) and one "
             f"read (~{read:.3g} s), which no time limit interrupts, are expected to take ~{build + setup + read:.3g} s "
             f"on n = {problem.n} ({num_couplings(problem)} couplings), more than the time limit of {time_limit:g} s"
         )
@@ -292,12 +296,20 @@ class SamplerSolver(Solver):
         sampler = self._sampler()
         bqm = problem_to_bqm(problem)
         bqm_seconds = deadline.elapsed()
-        num_reads = self._num_reads()
         if deadline.expired():
-            info = {"read_energies": [], "reads_done": 0, "chunks": 0, "timing": {"bqm_seconds": bqm_seconds},
-                    "reason": "the time limit ended while the BQM was built"}
-            return SolverOutput(np.ones(problem.n, np.int8), "timeout", False, None, [], info)
+            return self._built_too_late(problem, bqm_seconds, "the time limit ended while the BQM was built")
         samples, chunks = self._sample(sampler, bqm, problem, seed=seed, deadline=deadline)
+        return self._reads_output(problem, samples, chunks, bqm_seconds)
+
+    @staticmethod
+    def _built_too_late(problem: IsingProblem, bqm_seconds: float, reason: str) -> SolverOutput:
+        info = {"read_energies": [], "reads_done": 0, "chunks": 0, "timing": {"bqm_seconds": bqm_seconds},
+                "reason": reason}
+        return SolverOutput(np.ones(problem.n, np.int8), "timeout", False, None, [], info)
+
+    def _reads_output(self, problem: IsingProblem, samples, chunks, bqm_seconds: float) -> SolverOutput:
+        """The best read, every read's energy (recomputed), the trace per chunk of reads."""
+        num_reads = self._num_reads()
         if len(samples) == 0:
             info = {"read_energies": [], "reads_done": 0, "chunks": len(chunks), "timing": {"bqm_seconds": bqm_seconds},
                     "reason": "the time limit ends before one read is expected to finish"}

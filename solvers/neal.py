@@ -27,16 +27,19 @@ n = 1 000 dense and minutes at 10⁴, outside any time limit.
 
 from __future__ import annotations
 
+import array
 import math
 
 import neal
 import numpy as np
 
 from solvers._params import ParameterError, check_float, check_int
-from solvers.dimod_adapters import PresetStartsMixin, SamplerSolver, num_couplings
+from solvers.dimod_adapters import PresetStartsMixin, SamplerSolver, _repeat_samples, num_couplings
+from solvers.memory import require_memory
 
-__all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "reads_per_call", "call_seeds", "SWEEP_WORK",
-           "ASSUMED_UPDATE_RATE", "HOT_UPDATE_RATE", "STATE_BYTES_PER_CALL"]
+__all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "reads_per_call", "call_seeds", "coupling_vectors",
+           "beta_schedule", "SWEEP_WORK", "ASSUMED_UPDATE_RATE", "HOT_UPDATE_RATE", "STATE_BYTES_PER_CALL",
+           "COUPLING_BUILD_RATE", "KERNEL_CONVERSION_RATE"]
 
 #: Default ``max_sweep_work``: coupling updates per read (sweeps × stored couplings). At the
 #: 1.1·10⁸ updates/s measured on the loaded development machine (n = 10⁴ dense, load 12), 2·10⁹
@@ -76,6 +79,72 @@ def call_seeds(seed: int, call: int) -> tuple[int, np.random.Generator]:
     """(neal seed, generator of the initial states) of sampler call number ``call``."""
     rng = np.random.default_rng([seed, 2, call])  # streams apart from other solvers' ([seed, 1])
     return int(rng.integers(0, 2**31)), rng
+
+
+#: Pairs per second of :func:`coupling_vectors` from a dense Q (numpy, row blocks): 5·10⁷ pairs
+#: in 5.2 s at n = 10⁴ (load 5). The BQM it replaces took 6.5–21 s and 4 GB more.
+COUPLING_BUILD_RATE = 1e7
+
+#: Couplings per second of the compiled annealer's conversion of :func:`coupling_vectors` into
+#: C++ vectors at each call (array.array iterates ~3× faster than numpy arrays): one call with
+#: one 10-sweep read took 15.5 s at n = 10⁴ dense (5·10⁷ couplings, load 5) against 40–52 s
+#: through the sampler.
+KERNEL_CONVERSION_RATE = 3e6
+
+
+def _compiled_annealer():
+    """dwave-samplers' compiled ``simulated_annealing`` — the function ``SimulatedAnnealingSampler.
+    sample`` calls after its Python preprocessing — or None when it cannot be imported (then the
+    solver goes through the sampler). Its arguments: (num_reads, h, coupler_starts,
+    coupler_ends, coupler_weights, sweeps_per_beta, beta_schedule, seed, initial_states,
+    randomize_order, proposal_acceptance_criteria, interrupt_function)."""
+    try:
+        from dwave.samplers.sa.simulated_annealing import simulated_annealing
+    except ImportError:
+        return None
+    return simulated_annealing
+
+
+def coupling_vectors(problem) -> tuple:
+    """(h, rows, cols, weights) of the Ising form, J_ij = 2 Q_ij for the stored pairs i < j.
+
+    ``array.array`` ('d', 'i', 'i', 'd'): the compiled annealer converts its arguments to C++
+    vectors by iteration, ~3× faster over an array.array than over a numpy array. Built from
+    dense Q in row blocks of ~4 M entries (no n² temporary), in row-major order.
+    """
+    n = problem.n
+    h = array.array("d", np.ascontiguousarray(problem.h, dtype=np.float64).tobytes())
+    rows, cols, weights = array.array("i"), array.array("i"), array.array("d")
+    if problem.is_sparse:
+        import scipy.sparse
+
+        upper = scipy.sparse.triu(problem.Q, k=1).tocoo()
+        keep = upper.data != 0.0
+        parts = [(upper.row[keep], upper.col[keep], 2.0 * upper.data[keep])]
+    else:
+        block = max(1, (1 << 22) // max(n, 1))
+        parts = (_upper_block(problem.Q, start, block) for start in range(0, n, block))
+    for r, c, w in parts:
+        rows.frombytes(np.asarray(r, dtype=np.int32).tobytes())
+        cols.frombytes(np.asarray(c, dtype=np.int32).tobytes())
+        weights.frombytes(np.ascontiguousarray(w, dtype=np.float64).tobytes())
+    return h, rows, cols, weights
+
+
+def _upper_block(Q, start: int, block: int):
+    part = Q[start : start + block]  # (b, n)
+    r, c = np.nonzero(part)
+    keep = c > r + start
+    r, c = r[keep], c[keep]
+    return r + start, c, 2.0 * part[r, c]
+
+
+def beta_schedule(beta_range, num_sweeps: int) -> np.ndarray:
+    """neal's default schedule: geometric from hot to cold, one sweep per β (one β: the cold one)."""
+    hot, cold = beta_range
+    if num_sweeps == 1:
+        return np.array([cold], dtype=np.float64)
+    return np.geomspace(hot, cold, num=num_sweeps)
 
 
 class _PresetStartSampler(PresetStartsMixin, neal.SimulatedAnnealingSampler):
@@ -220,29 +289,74 @@ class NealSolver(SamplerSolver):
         return {"num_sweeps": self.sweeps_for(problem, deadline.time_limit), "beta_range": beta_range}
 
     def _sample(self, sampler, bqm, problem, *, seed, deadline):
-        from solvers.dimod_adapters import _repeat_samples
-
         kwargs = self._sample_kwargs(problem, deadline)
+
+        def call(size, call_seed, states, interrupt):
+            extra = {} if interrupt is None else {"interrupt_function": interrupt}
+            sampleset = sampler.sample(bqm, num_reads=size, seed=call_seed, initial_states=(states, range(problem.n)),
+                                       **kwargs, **extra)
+            return _repeat_samples(sampleset, problem.n)
+
+        return self._anneal(call, problem, seed=seed, deadline=deadline)
+
+    def _anneal(self, call, problem, *, seed, deadline):
+        """The reads in :func:`reads_per_call` calls of ``call(size, seed, states, interrupt)``."""
         pacer = _ReadPacer(deadline)
-        if deadline.time_limit is not None:
-            kwargs["interrupt_function"] = pacer
+        interrupt = pacer if deadline.time_limit is not None else None
         blocks, chunks = [], []
-        for call, size in enumerate(reads_per_call(self.num_reads, problem.n)):
+        for number, size in enumerate(reads_per_call(self.num_reads, problem.n)):
             if pacer.out_of_time():
                 break
-            call_seed, rng = call_seeds(seed, call)
+            call_seed, rng = call_seeds(seed, number)
             states = (2 * rng.integers(0, 2, size=(size, problem.n), dtype=np.int8) - 1).astype(np.int8)
-            sampleset = sampler.sample(bqm, num_reads=size, seed=call_seed, initial_states=(states, range(problem.n)),
-                                       **kwargs)
+            blocks.append(np.asarray(call(size, call_seed, states, interrupt), dtype=np.int8))
             del states
-            blocks.append(_repeat_samples(sampleset, problem.n))
             chunks.append((deadline.elapsed(), len(blocks[-1])))
             if len(blocks[-1]) < size:
                 break  # interrupted
         samples = np.concatenate(blocks) if blocks else np.zeros((0, problem.n), np.int8)
         return samples, chunks
 
+    def _solve_compiled(self, kernel, problem, *, seed, deadline):
+        """The reads through the compiled annealer, from :func:`coupling_vectors` (no BQM)."""
+        couplings = coupling_vectors(problem)
+        build_seconds = deadline.elapsed()
+        if deadline.expired():
+            return self._built_too_late(problem, build_seconds, "the time limit ended while the couplings were built")
+        kwargs = self._sample_kwargs(problem, deadline)
+        schedule = beta_schedule(kwargs["beta_range"], kwargs["num_sweeps"])
+
+        def call(size, call_seed, states, interrupt):
+            samples, _ = kernel(size, *couplings, 1, schedule, call_seed, states, False, "Metropolis", interrupt)
+            return samples
+
+        samples, chunks = self._anneal(call, problem, seed=seed, deadline=deadline)
+        output = self._reads_output(problem, samples, chunks, build_seconds)
+        output.info["path"] = "compiled"
+        return output
+
+    def build_seconds(self, problem) -> float:
+        if _compiled_annealer() is None:
+            return super().build_seconds(problem)
+        return num_couplings(problem) / COUPLING_BUILD_RATE
+
+    def setup_seconds(self, problem) -> float:
+        if _compiled_annealer() is None:
+            return super().setup_seconds(problem)
+        return num_couplings(problem) / KERNEL_CONVERSION_RATE
+
+    def memory_needed(self, problem) -> float:
+        if _compiled_annealer() is None:
+            return super().memory_needed(problem)
+        # the vectors (16 B per pair), the kernel's copies and adjacency lists (~40 B), a row block
+        return 56.0 * num_couplings(problem) + 8.0 * (1 << 22) * 3 + self._sampler_bytes(problem)
+
     def _solve(self, problem, *, seed, deadline):
-        output = super()._solve(problem, seed=seed, deadline=deadline)
+        kernel = _compiled_annealer()
+        if kernel is None:
+            output = super()._solve(problem, seed=seed, deadline=deadline)
+        else:
+            require_memory(self.memory_needed(problem), f"neal on {problem.n} spins (couplings and samples)")
+            output = self._solve_compiled(kernel, problem, seed=seed, deadline=deadline)
         output.info["num_sweeps"] = self.sweeps_for(problem, deadline.time_limit)
         return output

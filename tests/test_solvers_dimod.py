@@ -137,7 +137,7 @@ def test_time_limit_spent_on_the_bqm_returns_a_timeout(monkeypatch):
 
     monkeypatch.setattr(Deadline, "clock", staticmethod(_SteppingClock(10.0)))
     result = NealSolver(num_reads=5, num_sweeps=10).solve(random_problem(6, seed=1), time_limit=5.0, seed=0)
-    assert result.status == "timeout" and result.info["reads_done"] == 0 and "BQM" in result.info["reason"]
+    assert result.status == "timeout" and result.info["reads_done"] == 0 and "were built" in result.info["reason"]
 
 
 def test_memory_beyond_the_machine_is_a_skip(monkeypatch):
@@ -266,15 +266,19 @@ def test_setup_that_cannot_fit_is_a_time_limit_skip(monkeypatch):
     for solver in (neal, tabu, descent):
         assert solver.skip_time_limit(problem, 10.0) == (False, "")
     assert tabu.skip_time_limit(problem, 1e-4)[0] and descent.skip_time_limit(problem, 1e-4)[0]
+    import solvers.neal as neal_module
+
     monkeypatch.setattr(adapters, "BQM_BUILD_RATE", 1e3)  # 10 s for this BQM
-    skipped, reason = neal.skip_time_limit(problem, 5.0)
-    assert skipped and "BQM build (~10 s)" in reason and "time limit of 5 s" in reason
-    assert not neal.skip_time_limit(problem, 20.0)[0]
+    skipped, reason = tabu.skip_time_limit(problem, 5.0)
+    assert skipped and "model build (~10 s)" in reason and "time limit of 5 s" in reason
+    assert not tabu.skip_time_limit(problem, 20.0)[0]
+    monkeypatch.setattr(neal_module, "COUPLING_BUILD_RATE", 495.0)  # neal builds no BQM: 10 s for its vectors
+    assert neal.skip_time_limit(problem, 5.0)[0] and not neal.skip_time_limit(problem, 20.0)[0]
     result = run(neal, problem, time_limit=5.0, seed=0)
-    assert result.status == "skipped" and "BQM build" in result.info["reason"]
-    with pytest.raises(SolverSkipped, match="BQM build"):
+    assert result.status == "skipped" and "model build" in result.info["reason"]
+    with pytest.raises(SolverSkipped, match="model build"):
         neal.solve(problem, time_limit=5.0, seed=0)
-    assert neal.solve(problem, seed=0, ).status == "ok"  # no time limit: no such skip
+    assert neal.solve(problem, seed=0).status == "ok"  # no time limit: no such skip
     monkeypatch.setattr(adapters, "BQM_BUILD_RATE", 1e7)
     monkeypatch.setattr(adapters, "SAMPLER_CONVERSION_RATE", 1e3)  # 4.95 s
     assert descent.skip_time_limit(problem, 4.0)[0] and not descent.skip_time_limit(problem, 6.0)[0]

@@ -171,3 +171,43 @@ def test_preset_start_sampler_anneals_from_the_given_states():
     assert not np.array_equal(a, b)
     with pytest.raises(ValueError, match="one initial state per read"):
         sampler.parse_initial_states(bqm, initial_states=(states, range(30)), num_reads=4)
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_compiled_path_makes_the_sampler_paths_reads(monkeypatch, sparse):
+    """The compiled annealer on coupling_vectors (no BQM) and neal's sampler on the BQM: the
+    same states, seeds and schedule, so the same reads."""
+    from solvers import neal as neal_module
+
+    problem = random_problem(40, seed=11)
+    if sparse:
+        problem = sparsify(problem, 0.5)
+    solver = NealSolver(num_reads=25, num_sweeps=60)
+    compiled = solver.solve(problem, seed=4)
+    assert compiled.info["path"] == "compiled"
+    monkeypatch.setattr(neal_module, "_compiled_annealer", lambda: None)
+    through_sampler = solver.solve(problem, seed=4)
+    assert "path" not in through_sampler.info
+    assert compiled.info["read_energies"] == pytest.approx(through_sampler.info["read_energies"], abs=1e-9)
+    assert np.array_equal(compiled.spins, through_sampler.spins)
+
+
+def test_coupling_vectors_are_the_upper_ising_couplings():
+    from solvers.neal import coupling_vectors
+
+    problem = random_problem(9, seed=12)
+    h, rows, cols, weights = coupling_vectors(problem)
+    J = np.zeros((9, 9))
+    J[np.array(rows), np.array(cols)] = np.array(weights)
+    assert np.all(np.array(rows) < np.array(cols)) and np.allclose(np.array(h), problem.h)
+    assert np.allclose(J, 2.0 * np.triu(problem.Q, 1))
+    s = np.random.default_rng(0).choice([-1.0, 1.0], size=9)
+    ising = s @ J @ s + np.array(h) @ s + problem.offset + problem.trace()
+    assert ising == pytest.approx(problem.energy(s.astype(np.int8)))
+
+
+def test_beta_schedule_is_neals_geometric_default():
+    from solvers.neal import beta_schedule
+
+    assert np.allclose(beta_schedule((0.1, 10.0), 3), [0.1, 1.0, 10.0])
+    assert beta_schedule((0.1, 10.0), 1).tolist() == [10.0]
