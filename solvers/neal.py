@@ -10,11 +10,16 @@ untimed run with the same seed, so a time limit can shorten a run but never chan
 The best read is returned; every read's energy (recomputed from the problem) is in
 ``info['read_energies']`` for success-probability and TTS statistics.
 
-**Setup.** dimod's ``parse_initial_states``, called by every ``sample``, computes the energy of
-each initial state (num_reads × couplings operations, outside any interrupt: 14 s for 10⁴
-reads at n = 1 000 dense, for reads of 30 ms each). The sampler used here
-(:class:`_PresetStartSampler`) takes the solver's own initial states and skips that, so a
-call's setup no longer grows with its reads.
+**Setup.** No BQM is built: the couplings go from Q (numpy, row blocks) straight into
+dwave-samplers' compiled ``simulated_annealing`` — the function ``SimulatedAnnealingSampler``
+calls after its Python preprocessing — as ``array.array`` vectors (:func:`coupling_vectors`),
+which its Cython entry converts to C++ vectors ~3× faster than numpy arrays (at n = 10⁴ dense a
+call's setup took 40–52 s through the sampler, 15 s here, and the BQM build 6.5–21 s more). When
+that function cannot be imported the solver goes through the sampler
+(:class:`_PresetStartSampler`), with the same reads. Either way the initial states are the
+solver's, and dimod's ``parse_initial_states`` — which evaluated every initial state's energy
+(num_reads × couplings operations, outside any interrupt: 14 s for 10⁴ reads at n = 1 000
+dense, for reads of 30 ms each) — is skipped, so a call's setup does not grow with its reads.
 
 The work budget is num_reads × num_sweeps sweeps, each read capped at ``max_sweep_work``
 coupling updates (sweeps × couplings; :func:`default_num_sweeps`), so that one read — which
