@@ -84,7 +84,7 @@ def best_cut(M, theta):
         value -= 4.0 * t[k] * field[k]
         t[k] = -t[k]
         for j in range(m):
-            field[j] += 2.0 * M[j, k] * t[k]
+            field[j] += 2.0 * M[k, j] * t[k]  # M is symmetric: row k is contiguous, column k is not
         if value < best_value:
             best_value = value
             best_step = step + 1
@@ -129,7 +129,7 @@ def one_flip_descent(M, t):
         value += best
         t[k] = -t[k]
         for j in range(m):
-            field[j] += 2.0 * M[j, k] * t[k]
+            field[j] += 2.0 * M[k, j] * t[k]  # M is symmetric: row k is contiguous, column k is not
         flips += 1
     return value, flips
 
@@ -165,7 +165,7 @@ def coordinate_sweeps(M, theta, max_sweeps, rtol):
             a[i] = ca
             b[i] = sb
             for j in range(m):
-                w = M[j, i]
+                w = M[i, j]  # M is symmetric: row i is contiguous
                 Ma[j] += w * da
                 Mb[j] += w * db
         f -= decrease

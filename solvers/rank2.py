@@ -39,7 +39,9 @@ _CHUNK = 10
 
 #: Dense entries (m²) per second of one cut (Procedure-CUT, O(m²), then the one-flip descent),
 #: which no time limit interrupts: the minimisation stops while one cut is left before the limit,
-#: at this rate until the first cut is measured, then at the slowest measured. At n = 10⁴ the first
+#: at this rate until the first cut is measured, then at the slowest measured (a priori on purpose:
+#: with contiguous row access a cut at n = 4 000 takes 0.05 s and its descent 0.1 s, but the descent's
+#: flips depend on the instance). Before the kernels read rows instead of columns, at n = 10⁴ the first
 #: cut took ~7 s (1.4·10⁷/s, load 5) and a 60 s limit ended at 67.5 s without the reserve.
 CUT_RATE = 1e7
 
