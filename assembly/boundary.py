@@ -13,8 +13,9 @@ from functools import cached_property
 
 import numpy as np
 
-from assembly import _far_blocks, _loops, _validate
+from assembly import _far_blocks, _loops, _tree, _validate
 from assembly._kernels_boundary import _endpoint_items_2d, _far_chunk_pairs_3d, _near_units_3d
+from assembly._kernels_tree import _tree_pairs_3d
 from assembly._kernels_multipole import (
     TENSOR_MAX_POINTS,
     _far_pairs_3d,
@@ -202,7 +203,7 @@ def memory_estimate(n_patches: int, n_segments: int, *, dim: int = 3, dense_lamb
 
 def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, eps=DEFAULT_EPS_REL,
                        order=DEFAULT_BOUNDARY_ORDER, far_tol=DEFAULT_FAR_TOL, far_field=True,
-                       far_blocks=True, far_method="auto") -> EnergyMatrix:
+                       far_blocks=True, far_method="auto", tree="auto") -> EnergyMatrix:
     """Q and Λ of 3D patches from their directed boundary edges.
 
     Parameters
@@ -234,6 +235,12 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
         Within near patch pairs, evaluate well-separated chunks of segments as dense, vectorized
         tensor-Gauss blocks with the same error bound (``assembly._far_blocks``); False runs
         every such pair through the per-pair kernel (for comparison).
+    tree : {"auto", True, False}
+        Evaluate the patch pairs the multipole expansion leaves by a dual traversal of segment
+        trees with proxy points (``assembly._tree``), within ``far_tol`` of each entry's scale;
+        "auto" does so when the patches have at least ``_tree.TREE_MIN_MEAN_SEGMENTS`` boundary
+        segments on average (long loops), where it replaces the far tensor rule and far chunk
+        blocks. False keeps those (for comparison).
 
     Returns
     -------
@@ -252,6 +259,8 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     far_tol = _validate.number_in_range(far_tol, "far_tol", FAR_TOL_RANGE)
     if far_method not in _FAR_MODES:
         raise ValueError(f"far_method must be one of {', '.join(_FAR_MODES)}, got {far_method!r}")
+    if tree not in ("auto", True, False):
+        raise ValueError(f"tree must be 'auto', True or False, got {tree!r}")
     unit, diagonal = normalized_vertices(vertices)
     eps_abs = _scaled_eps(eps_rel, diagonal)
 
@@ -272,8 +281,14 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     loops = _loops.PatchLoops(starts, vectors, lengths, segment_patch, n_patches)
     tables = _loops.expansion_tables(MAX_MULTIPOLE_ORDER)
     row_order = fold(n_patches)
+    with_segments = int(np.count_nonzero(loops.n_segments))
+    use_tree = tree is True or (tree == "auto" and with_segments > 0
+                                and m >= _tree.TREE_MIN_MEAN_SEGMENTS * with_segments)
+    far_mode = _FAR_MODES[far_method]
+    if use_tree and far_method == "auto":
+        far_mode = _FAR_MODES["multipole"]  # the tree takes the pairs the tensor rule would
     plan_args = (loops.centers, loops.radii, loops.length, loops.longest, loops.n_segments, loops.closed, eps2,
-                 far_tol if far_field else 0.0, MAX_MULTIPOLE_ORDER, tables.term_stop, _FAR_MODES[far_method])
+                 far_tol if far_field else 0.0, MAX_MULTIPOLE_ORDER, tables.term_stop, far_mode)
     clock.lap("preprocessing")
 
     Q = np.zeros((n_patches, n_patches))
@@ -286,6 +301,10 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     del moments
     clock.lap("far_field")
     near_first, near_second = _marked_pairs(Q, row_order)
+    if use_tree:
+        return _tree_assembly(Q, clock, near_first, near_second, loops, starts, vectors, lengths, segment_patch,
+                              eps_rel, eps_abs, diagonal, far_tol, nodes, weights, rho_thresholds, far_counts, keep,
+                              far_field)
     near = _loops.NearUnits(near_first, near_second, loops)
     blocks = _far_blocks.FarBlocks(starts, vectors, lengths, segment_patch, eps_rel, nodes, weights,
                                    rho_thresholds, ADAPTIVE_ETA, chunk=_far_blocks.FAR_CHUNK if far_blocks else None,
@@ -323,9 +342,61 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
         "n_near_pairs": len(near_first),
         "n_far_chunk_pairs": blocks.n_pairs,
         "n_far_segment_pairs": blocks.n_segment_pairs,
+        "tree": False,
         "far_tol": far_tol if far_field else 0.0,
         "max_multipole_order": MAX_MULTIPOLE_ORDER,
         "gauss_points": order,
+        "diagonal": diagonal,
+    }
+    return EnergyMatrix(Q, Lambda, eps_abs, eps_rel, "boundary", info)
+
+
+def _tree_assembly(Q, clock, near_first, near_second, loops, starts, vectors, lengths, segment_patch, eps_rel,
+                   eps_abs, diagonal, far_tol, nodes, weights, rho_thresholds, far_counts, keep, far_field):
+    """The rest of ``boundary_matrix_3d`` when the segment trees evaluate the near pairs."""
+    n_patches = Q.shape[0]
+    m = len(lengths)
+    eps2 = eps_rel**2
+    segment_tree = _tree.SegmentTree(starts, vectors, lengths, segment_patch, n_patches, far_tol)
+    order = _tree.pair_order(near_first, near_second, loops.centers, loops.radii, loops.n_segments)
+    clock.lap("near_setup")
+    pair_neumann, pair_shared, tree_counts = _tree_pairs_3d(
+        near_first, near_second, order, segment_tree.top, segment_tree.start, segment_tree.stop,
+        segment_tree.child0, segment_tree.child1, segment_tree.center, segment_tree.radius, segment_tree.half,
+        segment_tree.length, segment_tree.longest, segment_tree.box_lo,
+        segment_tree.box_hi, segment_tree.n_axis, segment_tree.proxy_offset, segment_tree.proxy_count,
+        segment_tree.px, segment_tree.py, segment_tree.pz, segment_tree.wx, segment_tree.wy, segment_tree.wz,
+        loops.centers, loops.radii, starts, vectors, lengths, eps2, COINCIDENCE_TOL_REL**2, far_tol,
+        _tree.BLOCK_MAX_SEGMENTS, nodes, weights, rho_thresholds, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH)
+    clock.lap("kernel")
+    Q[near_first, near_second] = pair_neumann
+    if _mirror_and_scale(Q, diagonal / (4.0 * math.pi)):
+        _validate.finite_matrix(Q, "boundary-method Q")
+    coincident = pair_shared != 0.0
+    Lambda = CoincidentPairs(near_first[coincident], near_second[coincident],
+                             pair_shared[coincident] * (diagonal / (2.0 * math.pi)), n_patches)
+    clock.lap("postprocessing")
+    info = {
+        "timing": clock.timing,
+        "n_pieces": m,
+        "n_skipped_zero_length": int(np.count_nonzero(~keep)),
+        "n_pairs": m * (m + 1) // 2,
+        "n_evaluations": int(tree_counts[:, 1:].sum() + far_counts.sum()),
+        "n_multipole_pairs": int(far_counts[:, 0].sum()),
+        "n_tensor_pairs": int(far_counts[:, 1].sum()),
+        "n_near_pairs": len(near_first),
+        "n_far_chunk_pairs": 0,
+        "n_far_segment_pairs": 0,
+        "tree": True,
+        "n_tree_nodes": segment_tree.n_nodes,
+        "n_proxy_points": len(segment_tree.px),
+        "n_proxy_node_pairs": int(tree_counts[:, 0].sum()),
+        "n_proxy_evaluations": int(tree_counts[:, 1].sum()),
+        "n_block_segment_pairs": int(tree_counts[:, 2].sum()),
+        "n_direct_segment_pairs": int(tree_counts[:, 3].sum()),
+        "far_tol": far_tol if far_field else 0.0,
+        "max_multipole_order": MAX_MULTIPOLE_ORDER,
+        "gauss_points": len(rho_thresholds),
         "diagonal": diagonal,
     }
     return EnergyMatrix(Q, Lambda, eps_abs, eps_rel, "boundary", info)

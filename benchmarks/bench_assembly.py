@@ -54,6 +54,39 @@ def voronoi_sphere(level: int, n_cells: int = 60, gap: float = 0.12) -> Instance
     return Instance(np.asarray(sphere.vertices), np.asarray(sphere.faces[keep]), meta={"family": "voronoi-sphere"})
 
 
+def torus_bands(n_bands: int, segments_per_patch: int, gap: float = 0.0, seed: int = 0, major: float = 1.0,
+                minor: float = 0.25) -> Instance:
+    """Torus cut into ``n_bands`` meridional bands, each a ring of triangles with two boundary loops.
+
+    Every band has its own two rings of ``segments_per_patch // 2`` vertices on meridian circles,
+    at angles φ_b + g/2 and φ_{b+1} − g/2 (g = ``gap`` × the band's angular width), so neighbouring
+    bands share no vertex: with ``gap = 0`` their boundaries coincide (the hard near case, Λ ≠ 0),
+    with ``gap > 0`` they are separated. Each band's faces are reversed with probability ½
+    (``seed``), so orienting them is a real problem. Faces: 2 × ``segments_per_patch // 2`` per band.
+    """
+    s = max(3, segments_per_patch // 2)
+    width = 2.0 * np.pi / n_bands
+    phi0 = np.arange(n_bands) * width + 0.5 * gap * width  # (B,) first ring of each band
+    phi1 = (np.arange(n_bands) + 1) * width - 0.5 * gap * width
+    theta = 2.0 * np.pi * np.arange(s) / s  # (s,)
+    phis = np.stack([phi0, phi1], axis=1)[:, :, None]  # (B, 2, 1)
+    radius = major + minor * np.cos(theta)[None, None, :]
+    vertices = np.stack([radius * np.cos(phis), radius * np.sin(phis),
+                         np.broadcast_to(minor * np.sin(theta), (n_bands, 2, s))], axis=-1).reshape(-1, 3)
+    band = np.arange(n_bands)[:, None]
+    k = np.arange(s)[None, :]
+    a = band * 2 * s + k  # ring 0 of the band, vertex k
+    b = band * 2 * s + (k + 1) % s
+    c, d = a + s, b + s  # ring 1
+    faces = np.stack([np.stack([a, c, b], axis=-1), np.stack([b, c, d], axis=-1)], axis=2).reshape(-1, 3)
+    flip = np.random.default_rng(seed).random(n_bands) < 0.5
+    face_flip = np.repeat(flip, 2 * s)
+    faces = np.where(face_flip[:, None], faces[:, ::-1], faces)
+    meta = {"family": "torus-bands", "n_bands": n_bands, "segments_per_patch": 2 * s, "gap": gap, "seed": seed,
+            "major": major, "minor": minor}
+    return Instance(vertices, faces.astype(np.int64), truth_flipped=face_flip, meta=meta)
+
+
 def median_time(fn, repeats: int):
     """(median seconds, last result) of ``repeats`` calls."""
     times, result = [], None
@@ -224,6 +257,9 @@ def one_scale_run(spec: str, repeats: int) -> dict:
     kind, *sizes = spec.split(":")
     if kind == "soup":
         instance = generate("soup3d", seed=0, faces=int(sizes[0]), shape="torus")
+    elif kind == "bands":
+        instance = torus_bands(int(sizes[0]), int(sizes[1]), gap=float(sizes[2]) if len(sizes) > 2 else 0.0,
+                               minor=float(sizes[3]) if len(sizes) > 3 else 0.25)
     else:
         instance = voronoi_sphere(int(sizes[0]), n_cells=int(sizes[1]), gap=0.02)
     patches = extract_patches(instance)
