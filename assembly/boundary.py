@@ -193,6 +193,7 @@ def memory_estimate(n_patches: int, n_segments: int, *, dim: int = 3, dense_lamb
         total += 8 * 3 * n_moments * n  # moments
         total += 8 * 12 * n  # centres, radii, lengths, counts, row order
         total += 8 * 24 * m  # sorted segment copies and far-block Gauss points
+        total += 8 * 56 * m  # segment trees of long loops: nodes and proxy points (measured ~4 per segment)
         near = 64 * n if near_pairs is None else int(near_pairs)
         total += 8 * 10 * near  # near pairs and their work units
         total += (_far_blocks.MAX_CHUNKS + 1) ** 2  # far chunk table

@@ -245,7 +245,10 @@ def warm_up():
 
 
 def one_scale_run(spec: str, repeats: int) -> dict:
-    """Assemble one instance (``soup:N`` or ``voronoi:LEVEL:CELLS``) ``repeats`` times in this process.
+    """Assemble one instance ``repeats`` times in this process.
+
+    Specs: ``soup:N`` (soup3d torus of N faces), ``voronoi:LEVEL:CELLS`` (Voronoi sphere with gaps),
+    ``bands:N:SEGMENTS[:GAP[:MINOR]]`` (``torus_bands``: N patches of SEGMENTS boundary segments).
 
     Returns wall times of ``boundary_matrix_3d`` (after a warm-up on a tiny soup), the phases of
     the last run, its far-field counts and this process's peak RSS.
@@ -275,7 +278,10 @@ def one_scale_run(spec: str, repeats: int) -> dict:
     return {"spec": spec, "patches": patches.n_patches, "segments": info["n_pieces"], "seconds": times,
             "median_seconds": statistics.median(times),
             "phases": {k[:-3]: v * 1e-9 for k, v in info["timing"].items()},
-            "pairs": {k: info[k] for k in ("n_multipole_pairs", "n_tensor_pairs", "n_near_pairs")},
+            "pairs": {k: info[k] for k in ("n_multipole_pairs", "n_tensor_pairs", "n_near_pairs", "n_proxy_node_pairs",
+                                           "n_proxy_evaluations", "n_block_segment_pairs", "n_direct_segment_pairs",
+                                           "n_far_segment_pairs") if k in info},
+            "tree": bool(info.get("tree", False)),
             "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
             "q_bytes": 8 * patches.n_patches**2}
 
@@ -303,14 +309,21 @@ def scale(specs, repeats: int) -> dict:
     if len(soups) >= 2:
         slope = float(np.polyfit(np.log([r["patches"] for r in soups]), np.log([r["median_seconds"] for r in soups]), 1)[0])
         print(f"  log-log slope of soup time against patches: {slope:.2f}")
-    return {"rows": rows, "soup_loglog_slope": slope}
+    bands = [r for r in rows if r["spec"].startswith("bands")]
+    band_slope = None
+    if len({r["segments"] for r in bands}) >= 2:
+        band_slope = float(np.polyfit(np.log([r["segments"] for r in bands]),
+                                      np.log([r["median_seconds"] for r in bands]), 1)[0])
+        print(f"  log-log slope of torus-band time against segments: {band_slope:.2f}")
+    return {"rows": rows, "soup_loglog_slope": slope, "bands_loglog_slope": band_slope}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", nargs="*", default=None, metavar="SPEC",
-                        help="only the scale benchmark (issue 13): soup:N (soup3d torus, N faces) and "
-                        "voronoi:LEVEL:CELLS instances, each in its own process (peak RSS); default "
+                        help="only the scale benchmark (issue 13): soup:N (soup3d torus, N faces), "
+                        "voronoi:LEVEL:CELLS and bands:N:SEGMENTS[:GAP[:MINOR]] (torus cut into N bands of SEGMENTS "
+                        "boundary segments each) instances, each in its own process (peak RSS); default "
                         "soup:4000 soup:8000 soup:12000 soup:20000 voronoi:6:1000")
     parser.add_argument("--scale-one", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--quick", action="store_true", help="fewer repeats, no level-6 scaling point")

@@ -173,7 +173,7 @@ def test_tree_agrees_with_the_direct_path_on_torus_bands(gap):
     instance = _bench().torus_bands(16, 240, gap=gap, minor=0.1)
     patches = extract_patches(instance)
     result, reference = _check_against_direct(instance.vertices, patches.boundary_edges, patches.boundary_patch,
-                                              patches.n_patches, expect_proxies=False)
+                                              patches.n_patches, expect_proxies=True)
     if gap == 0.0:  # neighbouring bands share a loop: Λ has off-diagonal entries
         assert np.count_nonzero(reference.Lambda - np.diag(np.diag(reference.Lambda))) > 0
 
