@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from assembly._kernels_boundary import _points_needed, _segment_pair, _tensor_block
+from assembly._kernels_multipole import _tensor_points
 
 
 @njit(cache=True, error_model="numpy")
@@ -296,6 +297,14 @@ def _tree_pairs_3d(pair_first, pair_second, order, top, node_start, node_stop, c
                 s_box = math.sqrt(box2 + eps2)
                 if box2 > 0.0 and s_box >= eta * span:
                     n_block = _points_needed(2.0 * s_box / span, rho_thresholds)
+                    # fewer points if the far tensor rule's bound, L_A L_B ρ_B^(−2n−½)/s, meets the budget
+                    delta = 2.0 * s_box / span
+                    rho_b = delta + math.sqrt(delta * delta + 1.0)
+                    far_box = dc + radius[A] + radius[B]
+                    budget_box = far_tol * min(1.0 / math.sqrt(far_box * far_box + eps2), scale)
+                    n_far = _tensor_points(rho_b, budget_box * s_box * math.sqrt(rho_b), n_block)
+                    if n_far > 0:
+                        n_block = n_far
             if gap > 0.0 and proxy_count[A] > 0 and proxy_count[B] > 0:
                 far = dc + radius[A] + radius[B]
                 s_far = math.sqrt(far * far + eps2)

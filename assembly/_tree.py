@@ -41,7 +41,7 @@ TREE_LEAF = 8
 #: Nodes of at most this many segments may be evaluated as one tensor Gauss block.
 BLOCK_MAX_SEGMENTS = 64
 #: The tree is used by default when patches have at least this many boundary segments on average.
-TREE_MIN_MEAN_SEGMENTS = 256
+TREE_MIN_MEAN_SEGMENTS = 100
 #: Proxies are designed for separations s ≥ PROXY_KAPPA × the node's largest half-extent.
 PROXY_KAPPA = 8.0
 #: Most Chebyshev points per axis, and per node.
