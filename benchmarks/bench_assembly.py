@@ -54,6 +54,39 @@ def voronoi_sphere(level: int, n_cells: int = 60, gap: float = 0.12) -> Instance
     return Instance(np.asarray(sphere.vertices), np.asarray(sphere.faces[keep]), meta={"family": "voronoi-sphere"})
 
 
+def torus_bands(n_bands: int, segments_per_patch: int, gap: float = 0.0, seed: int = 0, major: float = 1.0,
+                minor: float = 0.25) -> Instance:
+    """Torus cut into ``n_bands`` meridional bands, each a ring of triangles with two boundary loops.
+
+    Every band has its own two rings of ``segments_per_patch // 2`` vertices on meridian circles,
+    at angles φ_b + g/2 and φ_{b+1} − g/2 (g = ``gap`` × the band's angular width), so neighbouring
+    bands share no vertex: with ``gap = 0`` their boundaries coincide (the hard near case, Λ ≠ 0),
+    with ``gap > 0`` they are separated. Each band's faces are reversed with probability ½
+    (``seed``), so orienting them is a real problem. Faces: 2 × ``segments_per_patch // 2`` per band.
+    """
+    s = max(3, segments_per_patch // 2)
+    width = 2.0 * np.pi / n_bands
+    phi0 = np.arange(n_bands) * width + 0.5 * gap * width  # (B,) first ring of each band
+    phi1 = (np.arange(n_bands) + 1) * width - 0.5 * gap * width
+    theta = 2.0 * np.pi * np.arange(s) / s  # (s,)
+    phis = np.stack([phi0, phi1], axis=1)[:, :, None]  # (B, 2, 1)
+    radius = major + minor * np.cos(theta)[None, None, :]
+    vertices = np.stack([radius * np.cos(phis), radius * np.sin(phis),
+                         np.broadcast_to(minor * np.sin(theta), (n_bands, 2, s))], axis=-1).reshape(-1, 3)
+    band = np.arange(n_bands)[:, None]
+    k = np.arange(s)[None, :]
+    a = band * 2 * s + k  # ring 0 of the band, vertex k
+    b = band * 2 * s + (k + 1) % s
+    c, d = a + s, b + s  # ring 1
+    faces = np.stack([np.stack([a, c, b], axis=-1), np.stack([b, c, d], axis=-1)], axis=2).reshape(-1, 3)
+    flip = np.random.default_rng(seed).random(n_bands) < 0.5
+    face_flip = np.repeat(flip, 2 * s)
+    faces = np.where(face_flip[:, None], faces[:, ::-1], faces)
+    meta = {"family": "torus-bands", "n_bands": n_bands, "segments_per_patch": 2 * s, "gap": gap, "seed": seed,
+            "major": major, "minor": minor}
+    return Instance(vertices, faces.astype(np.int64), truth_flipped=face_flip, meta=meta)
+
+
 def median_time(fn, repeats: int):
     """(median seconds, last result) of ``repeats`` calls."""
     times, result = [], None
@@ -212,7 +245,10 @@ def warm_up():
 
 
 def one_scale_run(spec: str, repeats: int) -> dict:
-    """Assemble one instance (``soup:N`` or ``voronoi:LEVEL:CELLS``) ``repeats`` times in this process.
+    """Assemble one instance ``repeats`` times in this process.
+
+    Specs: ``soup:N`` (soup3d torus of N faces), ``voronoi:LEVEL:CELLS`` (Voronoi sphere with gaps),
+    ``bands:N:SEGMENTS[:GAP[:MINOR]]`` (``torus_bands``: N patches of SEGMENTS boundary segments).
 
     Returns wall times of ``boundary_matrix_3d`` (after a warm-up on a tiny soup), the phases of
     the last run, its far-field counts and this process's peak RSS.
@@ -224,6 +260,9 @@ def one_scale_run(spec: str, repeats: int) -> dict:
     kind, *sizes = spec.split(":")
     if kind == "soup":
         instance = generate("soup3d", seed=0, faces=int(sizes[0]), shape="torus")
+    elif kind == "bands":
+        instance = torus_bands(int(sizes[0]), int(sizes[1]), gap=float(sizes[2]) if len(sizes) > 2 else 0.0,
+                               minor=float(sizes[3]) if len(sizes) > 3 else 0.25)
     else:
         instance = voronoi_sphere(int(sizes[0]), n_cells=int(sizes[1]), gap=0.02)
     patches = extract_patches(instance)
@@ -239,7 +278,10 @@ def one_scale_run(spec: str, repeats: int) -> dict:
     return {"spec": spec, "patches": patches.n_patches, "segments": info["n_pieces"], "seconds": times,
             "median_seconds": statistics.median(times),
             "phases": {k[:-3]: v * 1e-9 for k, v in info["timing"].items()},
-            "pairs": {k: info[k] for k in ("n_multipole_pairs", "n_tensor_pairs", "n_near_pairs")},
+            "pairs": {k: info[k] for k in ("n_multipole_pairs", "n_tensor_pairs", "n_near_pairs", "n_proxy_node_pairs",
+                                           "n_proxy_evaluations", "n_block_segment_pairs", "n_direct_segment_pairs",
+                                           "n_far_segment_pairs") if k in info},
+            "tree": bool(info.get("tree", False)),
             "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
             "q_bytes": 8 * patches.n_patches**2}
 
@@ -267,14 +309,21 @@ def scale(specs, repeats: int) -> dict:
     if len(soups) >= 2:
         slope = float(np.polyfit(np.log([r["patches"] for r in soups]), np.log([r["median_seconds"] for r in soups]), 1)[0])
         print(f"  log-log slope of soup time against patches: {slope:.2f}")
-    return {"rows": rows, "soup_loglog_slope": slope}
+    bands = [r for r in rows if r["spec"].startswith("bands")]
+    band_slope = None
+    if len({r["segments"] for r in bands}) >= 2:
+        band_slope = float(np.polyfit(np.log([r["segments"] for r in bands]),
+                                      np.log([r["median_seconds"] for r in bands]), 1)[0])
+        print(f"  log-log slope of torus-band time against segments: {band_slope:.2f}")
+    return {"rows": rows, "soup_loglog_slope": slope, "bands_loglog_slope": band_slope}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", nargs="*", default=None, metavar="SPEC",
-                        help="only the scale benchmark (issue 13): soup:N (soup3d torus, N faces) and "
-                        "voronoi:LEVEL:CELLS instances, each in its own process (peak RSS); default "
+                        help="only the scale benchmark (issue 13): soup:N (soup3d torus, N faces), "
+                        "voronoi:LEVEL:CELLS and bands:N:SEGMENTS[:GAP[:MINOR]] (torus cut into N bands of SEGMENTS "
+                        "boundary segments each) instances, each in its own process (peak RSS); default "
                         "soup:4000 soup:8000 soup:12000 soup:20000 voronoi:6:1000")
     parser.add_argument("--scale-one", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--quick", action="store_true", help="fewer repeats, no level-6 scaling point")
