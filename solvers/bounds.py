@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg
+from threadpoolctl import threadpool_limits
 
 from solvers._bounds_kernel import mixing_sweeps
 from solvers._params import check_int, check_float
@@ -47,7 +48,7 @@ from solvers.base import check_problem
 from solvers.memory import require_memory
 from solvers.problem import IsingProblem
 
-__all__ = ["BoundResult", "lower_bound", "homogenized_matrix", "certified_min_eigenvalue", "DENSE_LIMIT"]
+__all__ = ["BoundResult", "BoundFailed", "lower_bound", "homogenized_matrix", "certified_min_eigenvalue", "DENSE_LIMIT"]
 
 #: Largest m certified by dense Cholesky; above it Lanczos with a stated margin.
 DENSE_LIMIT = 5000
@@ -103,15 +104,29 @@ def homogenized_matrix(problem: IsingProblem) -> np.ndarray:
     return M
 
 
-def _estimate_min_eigenvalue(A, seed) -> tuple[float, np.ndarray]:
-    """(λ̂, unit eigenvector) of the smallest eigenvalue of symmetric ``A`` (m, m)."""
+def _estimate_min_eigenvalue(A, seed, dense_limit: int = DENSE_LIMIT) -> tuple[float, np.ndarray]:
+    """(λ̂, unit eigenvector) of the smallest eigenvalue of symmetric ``A`` (m, m).
+
+    Lanczos (ARPACK) above 400 rows; where it does not converge (a cluster of eigenvalues at the
+    bottom, as the SDP multipliers make: seen at m = 3 000), the dense eigensolver up to
+    ``dense_limit`` rows. Above, a Lanczos failure raises :class:`BoundFailed`.
+    """
     m = A.shape[0]
-    if m <= 400:
+    if m > 400:
+        v0 = np.random.default_rng(seed).standard_normal(m)
+        try:
+            values, vectors = scipy.sparse.linalg.eigsh(A, k=1, which="SA", v0=v0, tol=1e-12, maxiter=20 * m)
+            return float(values[0]), vectors[:, 0]
+        except scipy.sparse.linalg.ArpackNoConvergence as exc:
+            if m > dense_limit:
+                raise BoundFailed(f"bound: Lanczos did not converge on {m} rows ({exc})") from None
+    with threadpool_limits(limits=1, user_api="blas"):  # multithreaded LAPACK spins on a busy machine
         values, vectors = scipy.linalg.eigh(A, subset_by_index=[0, 0])
-        return float(values[0]), vectors[:, 0]
-    v0 = np.random.default_rng(seed).standard_normal(m)
-    values, vectors = scipy.sparse.linalg.eigsh(A, k=1, which="SA", v0=v0, tol=1e-12, maxiter=20 * m)
     return float(values[0]), vectors[:, 0]
+
+
+class BoundFailed(RuntimeError):
+    """No bound could be certified (the eigenvalue estimate failed)."""
 
 
 def _with_diagonal(M, diagonal) -> np.ndarray:
@@ -142,7 +157,7 @@ def certified_min_eigenvalue(M, y, *, dense_limit: int = DENSE_LIMIT, seed: int 
     m = M.shape[0]
     require_memory(3.0 * 8.0 * m * m, f"the eigenvalue certificate of {m} spins (dense float64)")
     A = _with_diagonal(M, -np.asarray(y, dtype=np.float64))
-    estimate, vector = _estimate_min_eigenvalue(A, seed)
+    estimate, vector = _estimate_min_eigenvalue(A, seed, dense_limit)
     norm_inf = float(np.abs(A).sum(axis=1).max())
     if m > dense_limit:
         residual = float(np.linalg.norm(A @ vector - estimate * vector))
@@ -169,7 +184,7 @@ def certified_min_eigenvalue(M, y, *, dense_limit: int = DENSE_LIMIT, seed: int 
                 return mu - margin, {"certificate": "cholesky", "rigorous": True, "min_eigenvalue": estimate,
                                      "rounding_margin": margin + slack, "cholesky_attempts": attempt + 1}
         slack *= 10.0
-    raise RuntimeError(f"bound: Cholesky failed at every shift below the eigenvalue estimate {estimate!r}")
+    raise BoundFailed(f"bound: Cholesky failed at every shift below the eigenvalue estimate {estimate!r}")
 
 
 def _sdp_multipliers(M, *, rank, max_sweeps, tol, seed, start=None) -> tuple[np.ndarray, dict]:

@@ -160,3 +160,52 @@ def test_sparse_problem_gets_the_same_bound_as_its_dense_copy():
     assert sparse.is_sparse
     a, b = lower_bound(dense, seed=2), lower_bound(sparse, seed=2)
     assert a.lower_bound == pytest.approx(b.lower_bound, rel=1e-12) and b.lower_bound <= brute_force(dense)[0]
+
+
+def test_lanczos_that_does_not_converge_falls_back_to_the_dense_eigensolver(monkeypatch):
+    """ARPACK's failure (seen on a 3 000-spin instance of the scale campaign) is not the end of the
+    bound: up to the dense limit the dense eigensolver gives the estimate, which the Cholesky
+    certificate then checks; above it the bound fails with BoundFailed, never an internal error."""
+    import scipy.sparse.linalg
+
+    from solvers.bounds import BoundFailed
+
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((450, 450))
+    M = A + A.T
+    np.fill_diagonal(M, 0.0)
+    y = rng.standard_normal(450)
+    exact = np.linalg.eigvalsh(M - np.diag(y))[0]
+
+    def no_convergence(*args, **kwargs):
+        raise scipy.sparse.linalg.ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((450, 0)))
+
+    monkeypatch.setattr(scipy.sparse.linalg, "eigsh", no_convergence)
+    lam, info = certified_min_eigenvalue(M, y)
+    assert info["rigorous"] and lam <= exact and exact - lam <= 1e-9 * np.abs(M).sum(axis=1).max()
+    with pytest.raises(BoundFailed, match="Lanczos did not converge"):
+        certified_min_eigenvalue(M, y, dense_limit=400)
+
+
+def test_a_failed_bound_leaves_the_other_instances_theirs(tmp_path, monkeypatch, capsys):
+    import solvers.bounds
+    from qubo_bench.campaign.bounds import compute_bounds
+    from qubo_bench.campaign.store import ResultStore
+
+    class Prepared:
+        def __init__(self, key, problem):
+            self.key, self.problem, self.n = key, problem, problem.n
+
+    store = ResultStore(str(tmp_path / "r.sqlite"))
+    good, bad = random_problem(8, seed=1), random_problem(9, seed=2)
+    real = solvers.bounds.lower_bound
+
+    def failing_for_bad(problem, **kwargs):
+        if problem.n == 9:
+            raise solvers.bounds.BoundFailed("bound: test failure")
+        return real(problem, **kwargs)
+
+    monkeypatch.setattr(solvers.bounds, "lower_bound", failing_for_bad)
+    computed = compute_bounds(store.path, [Prepared("a" * 64, good), Prepared("b" * 64, bad)], [])
+    assert set(computed) == {"a" * 64}
+    assert "test failure" in capsys.readouterr().err

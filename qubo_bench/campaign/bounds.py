@@ -17,6 +17,7 @@ import json
 import math
 import os
 import sqlite3
+import sys
 import time
 
 import numpy as np
@@ -125,7 +126,7 @@ def compute_bounds(db, prepared, runs, *, max_n: int = DEFAULT_MAX_N, seed: int 
     dict
         ``instance_key -> BoundResult`` of the bounds computed now.
     """
-    from solvers.bounds import lower_bound
+    from solvers.bounds import BoundFailed, lower_bound
 
     existing = stored_bounds(db)
     computed = {}
@@ -140,7 +141,11 @@ def compute_bounds(db, prepared, runs, *, max_n: int = DEFAULT_MAX_N, seed: int 
                 continue
             if spins is not None and spins.shape != (inst.problem.n,):
                 spins = None
-            result = lower_bound(inst.problem, spins=spins, seed=seed)
+            try:
+                result = lower_bound(inst.problem, spins=spins, seed=seed)
+            except BoundFailed as exc:  # no bound for this instance; the others still get theirs
+                print(f"qubo-bench: warning: instance {inst.key[:12]} (n = {inst.n}): {exc}", file=sys.stderr)
+                continue
             computed[inst.key] = result
             row = (inst.key, result.lower_bound, result.wall_time, result.certificate, int(result.rigorous),
                    result.source, energy if spins is not None else None,

@@ -37,7 +37,7 @@ def run(args) -> int:
     from qubo_bench.scoring.certificates import certified_gap
     from qubo_bench.commands.solve import parse_params
     from qubo_bench.problem_files import load_problem
-    from solvers.bounds import DENSE_LIMIT, lower_bound
+    from solvers.bounds import DENSE_LIMIT, BoundFailed, lower_bound
 
     if args.max_sweeps < 0:
         raise InputError(f"--max-sweeps must be ≥ 0, got {args.max_sweeps}")
@@ -59,8 +59,11 @@ def run(args) -> int:
         result = run_solver(solver, problem, time_limit=args.time_limit, seed=args.seed, catch_errors=False)
         spins = result.spins
         payload.update(solver=result.solver, energy=result.energy, solver_wall_time=result.wall_time)
-    bound = lower_bound(problem, spins=spins, rank=args.rank, max_sweeps=args.max_sweeps,
-                        dense_limit=DENSE_LIMIT if args.dense_limit is None else args.dense_limit, seed=args.seed)
+    try:
+        bound = lower_bound(problem, spins=spins, rank=args.rank, max_sweeps=args.max_sweeps,
+                            dense_limit=DENSE_LIMIT if args.dense_limit is None else args.dense_limit, seed=args.seed)
+    except BoundFailed as exc:
+        raise InputError(str(exc)) from None
     payload.update(bound.to_dict())
     if spins is not None:
         gap = certified_gap(payload["energy"], bound.lower_bound, problem.energy_scale)

@@ -217,9 +217,12 @@ def certified_lower_bound(problem, spins=None) -> float | None:
     the relaxation is (nearly gauge-ferromagnetic instances such as gaps and cracks). Bounds
     that are not rigorous (Lanczos above the dense limit) are not offered.
     """
-    from solvers.bounds import lower_bound
+    from solvers.bounds import BoundFailed, lower_bound
 
-    result = lower_bound(problem, spins=spins)
+    try:
+        result = lower_bound(problem, spins=spins)
+    except BoundFailed:
+        return None
     if not result.rigorous or not np.isfinite(result.lower_bound):
         return None
     return float(result.lower_bound)
