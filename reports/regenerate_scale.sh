@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Regenerate the scale report (issue 13 §5): a fresh run of the scale campaign and its report
 # (reports/scale/). SIZES picks the target numbers of spins (default: the shipped scale campaign's
-# 100,1000,3000,10000); the committed report was made with SIZES=100,1000,3000 (see its README).
+# 100,1000,3000,10000); the committed report is the default sizes, run in resumed pieces (docs/campaigns.md).
 # The campaign file that was run is kept as reports/scale/campaign.toml.
-# Usage (from anywhere): [SIZES=100,1000,3000] bash reports/regenerate_scale.sh
+# Usage (from anywhere): [SIZES=100,1000] bash reports/regenerate_scale.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sizes=${SIZES:-100,1000,3000,10000}

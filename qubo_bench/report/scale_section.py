@@ -105,7 +105,8 @@ def _difficulty_lines(rows) -> list:
                 text += f", declined or failed: {', '.join(row['declined'])}"
             gap = row["certified_gap"]
             if gap == gap:  # a stored bound
-                text += "; E* certified optimal" if gap <= CERTIFIED_RTOL else f"; E* within {text_cell(gap)} of the bound"
+                text += ("; E* certified optimal" if gap <= CERTIFIED_RTOL
+                         else f"; certified gap of E* {text_cell(gap)}, relative")
             parts.append(text + ")")
         lines.append(f"- {family}: " + "; ".join(parts) + ".")
     return lines
