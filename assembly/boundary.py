@@ -202,6 +202,38 @@ def memory_estimate(n_patches: int, n_segments: int, *, dim: int = 3, dense_lamb
     return int(total)
 
 
+def _finish(Q, near_first, near_second, pair_shared, diagonal, n_patches) -> CoincidentPairs:
+    """Mirror and scale Q in place (refusing a non-finite entry); Λ of the near pairs.
+
+    Q (n, n) holds every entry (without 1/4π, unit-diagonal coordinates) in its upper triangle;
+    near_first, near_second (P,) index the near pairs, pair_shared (P,) their coincident lengths.
+    """
+    if _mirror_and_scale(Q, diagonal / (4.0 * math.pi)):
+        _validate.finite_matrix(Q, "boundary-method Q")  # names the first bad pair
+    coincident = pair_shared != 0.0
+    return CoincidentPairs(near_first[coincident], near_second[coincident],
+                           pair_shared[coincident] * (diagonal / (2.0 * math.pi)), n_patches)
+
+
+def _info(clock, m, keep, *, n_evaluations, far_counts, n_near, far_tol, gauss_points, diagonal, path) -> dict:
+    """The ``info`` of a 3D boundary assembly: timings, counts (``path``: those of the near path taken)."""
+    return {
+        "timing": clock.timing,
+        "n_pieces": m,
+        "n_skipped_zero_length": int(np.count_nonzero(~keep)),
+        "n_pairs": m * (m + 1) // 2,
+        "n_evaluations": n_evaluations,
+        "n_multipole_pairs": int(far_counts[:, 0].sum()),
+        "n_tensor_pairs": int(far_counts[:, 1].sum()),
+        "n_near_pairs": n_near,
+        **path,
+        "far_tol": far_tol,
+        "max_multipole_order": MAX_MULTIPOLE_ORDER,
+        "gauss_points": gauss_points,
+        "diagonal": diagonal,
+    }
+
+
 def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, eps=DEFAULT_EPS_REL,
                        order=DEFAULT_BOUNDARY_ORDER, far_tol=DEFAULT_FAR_TOL, far_field=True,
                        far_blocks=True, far_method="auto", tree="auto") -> EnergyMatrix:
@@ -326,29 +358,12 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     pair_neumann, pair_shared = near.reduce(neumann), near.reduce(shared)
     Q[near_first, near_second] = pair_neumann
     blocks.add_to_upper(Q, far_values)
-    if _mirror_and_scale(Q, diagonal / (4.0 * math.pi)):
-        _validate.finite_matrix(Q, "boundary-method Q")  # names the first bad pair
-    coincident = pair_shared != 0.0
-    Lambda = CoincidentPairs(near_first[coincident], near_second[coincident],
-                             pair_shared[coincident] * (diagonal / (2.0 * math.pi)), n_patches)
+    Lambda = _finish(Q, near_first, near_second, pair_shared, diagonal, n_patches)
     clock.lap("postprocessing")
-    info = {
-        "timing": clock.timing,
-        "n_pieces": m,
-        "n_skipped_zero_length": int(np.count_nonzero(~keep)),
-        "n_pairs": m * (m + 1) // 2,
-        "n_evaluations": int(n_evaluations.sum()) + blocks.n_segment_pairs + int(far_counts.sum()),
-        "n_multipole_pairs": int(far_counts[:, 0].sum()),
-        "n_tensor_pairs": int(far_counts[:, 1].sum()),
-        "n_near_pairs": len(near_first),
-        "n_far_chunk_pairs": blocks.n_pairs,
-        "n_far_segment_pairs": blocks.n_segment_pairs,
-        "tree": False,
-        "far_tol": far_tol if far_field else 0.0,
-        "max_multipole_order": MAX_MULTIPOLE_ORDER,
-        "gauss_points": order,
-        "diagonal": diagonal,
-    }
+    info = _info(clock, m, keep, n_evaluations=int(n_evaluations.sum()) + blocks.n_segment_pairs + int(far_counts.sum()),
+                 far_counts=far_counts, n_near=len(near_first), far_tol=far_tol if far_field else 0.0,
+                 gauss_points=order, diagonal=diagonal, path={
+                     "n_far_chunk_pairs": blocks.n_pairs, "n_far_segment_pairs": blocks.n_segment_pairs, "tree": False})
     return EnergyMatrix(Q, Lambda, eps_abs, eps_rel, "boundary", info)
 
 
@@ -371,35 +386,17 @@ def _tree_assembly(Q, clock, near_first, near_second, loops, starts, vectors, le
         _tree.BLOCK_MAX_SEGMENTS, nodes, weights, rho_thresholds, ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH)
     clock.lap("kernel")
     Q[near_first, near_second] = pair_neumann
-    if _mirror_and_scale(Q, diagonal / (4.0 * math.pi)):
-        _validate.finite_matrix(Q, "boundary-method Q")
-    coincident = pair_shared != 0.0
-    Lambda = CoincidentPairs(near_first[coincident], near_second[coincident],
-                             pair_shared[coincident] * (diagonal / (2.0 * math.pi)), n_patches)
+    Lambda = _finish(Q, near_first, near_second, pair_shared, diagonal, n_patches)
     clock.lap("postprocessing")
-    info = {
-        "timing": clock.timing,
-        "n_pieces": m,
-        "n_skipped_zero_length": int(np.count_nonzero(~keep)),
-        "n_pairs": m * (m + 1) // 2,
-        "n_evaluations": int(tree_counts[:, 1:].sum() + far_counts.sum()),
-        "n_multipole_pairs": int(far_counts[:, 0].sum()),
-        "n_tensor_pairs": int(far_counts[:, 1].sum()),
-        "n_near_pairs": len(near_first),
-        "n_far_chunk_pairs": 0,
-        "n_far_segment_pairs": 0,
-        "tree": True,
-        "n_tree_nodes": segment_tree.n_nodes,
-        "n_proxy_points": len(segment_tree.px),
-        "n_proxy_node_pairs": int(tree_counts[:, 0].sum()),
-        "n_proxy_evaluations": int(tree_counts[:, 1].sum()),
-        "n_block_segment_pairs": int(tree_counts[:, 2].sum()),
-        "n_direct_segment_pairs": int(tree_counts[:, 3].sum()),
-        "far_tol": far_tol if far_field else 0.0,
-        "max_multipole_order": MAX_MULTIPOLE_ORDER,
-        "gauss_points": len(rho_thresholds),
-        "diagonal": diagonal,
-    }
+    info = _info(clock, m, keep, n_evaluations=int(tree_counts[:, 1:].sum() + far_counts.sum()), far_counts=far_counts,
+                 n_near=len(near_first), far_tol=far_tol if far_field else 0.0, gauss_points=len(rho_thresholds),
+                 diagonal=diagonal, path={
+                     "n_far_chunk_pairs": 0, "n_far_segment_pairs": 0, "tree": True,
+                     "n_tree_nodes": segment_tree.n_nodes, "n_proxy_points": len(segment_tree.px),
+                     "n_proxy_node_pairs": int(tree_counts[:, 0].sum()),
+                     "n_proxy_evaluations": int(tree_counts[:, 1].sum()),
+                     "n_block_segment_pairs": int(tree_counts[:, 2].sum()),
+                     "n_direct_segment_pairs": int(tree_counts[:, 3].sum())})
     return EnergyMatrix(Q, Lambda, eps_abs, eps_rel, "boundary", info)
 
 

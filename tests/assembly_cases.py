@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 #: MATH.md §6 reference pairs.
@@ -84,3 +85,16 @@ def sphere_with_gaps(subdivisions=2, gap=0.12):
     centroids = sphere.triangles_center
     keep = (np.abs(centroids[:, 0]) > gap) & (np.abs(centroids[:, 2]) > gap)
     return np.asarray(sphere.vertices), np.asarray(sphere.faces[keep])
+
+
+def on_one_and_two_threads(compute):
+    """(compute() on 1 numba thread, compute() on 2), restoring the thread count."""
+    previous = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = compute()
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        two = compute()
+    finally:
+        numba.set_num_threads(previous)
+    return one, two

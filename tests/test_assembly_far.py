@@ -9,7 +9,6 @@ import math
 import subprocess
 import sys
 
-import numba
 import numpy as np
 import pytest
 
@@ -18,7 +17,7 @@ from assembly import boundary_matrix_3d, facet_quadrature_matrix, memory_estimat
 from assembly import _loops
 from assembly._kernels_multipole import _kernel_derivatives, _multipole_sum
 from assembly.boundary import normalized_vertices
-from assembly_cases import random_fan_patches
+from assembly_cases import on_one_and_two_threads, random_fan_patches
 from qubo_bench.energy_model import assemble_instance
 from qubo_bench.errors import InputError
 from qubo_bench.generators.registry import generate
@@ -141,14 +140,7 @@ def test_far_field_is_the_same_on_one_and_two_threads():
     edges = np.vstack([edges, fan_edges + len(vertices)])
     edge_patch = np.concatenate([edge_patch, fan_patch + 150])
     vertices = np.vstack([vertices, fan_vertices + 4.0])
-    previous = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = boundary_matrix_3d(vertices, edges, edge_patch, 154)
-        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        two = boundary_matrix_3d(vertices, edges, edge_patch, 154)
-    finally:
-        numba.set_num_threads(previous)
+    one, two = on_one_and_two_threads(lambda: boundary_matrix_3d(vertices, edges, edge_patch, 154))
     assert np.array_equal(one.Q, two.Q) and np.array_equal(one.Q, one.Q.T)
     assert one.info["n_tensor_pairs"] + one.info["n_multipole_pairs"] > 0
 

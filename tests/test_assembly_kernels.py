@@ -3,7 +3,6 @@
 import math
 
 import mpmath
-import numba
 import numpy as np
 import pytest
 
@@ -23,7 +22,7 @@ from assembly.boundary import point_count_thresholds
 from assembly._kernels_quadrature import _solid_angle_gradient
 from assembly.constants import ADAPTIVE_ETA, MAX_SUBDIVISION_DEPTH
 from assembly.quadrature_rules import gauss_legendre_table
-from assembly_cases import random_fan_patches, random_polylines
+from assembly_cases import on_one_and_two_threads, random_fan_patches, random_polylines
 
 
 def _exact_line_integral(p, c, d, eps):
@@ -247,13 +246,6 @@ def test_result_does_not_depend_on_thread_count(rim_points):
     rng = np.random.default_rng(9)
     vertices, _, _, edges, edge_patch = random_fan_patches(rng, n_patches=4, spacing=0.9 + rim_points[0] / 100,
                                                            rim_points=rim_points)
-    previous = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = boundary_matrix_3d(vertices, edges, edge_patch, 4, far_field=False)
-        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        two = boundary_matrix_3d(vertices, edges, edge_patch, 4, far_field=False)
-    finally:
-        numba.set_num_threads(previous)
+    one, two = on_one_and_two_threads(lambda: boundary_matrix_3d(vertices, edges, edge_patch, 4, far_field=False))
     assert np.array_equal(one.Q, two.Q)
     assert one.info["n_far_chunk_pairs"] > 0

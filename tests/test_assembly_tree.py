@@ -10,7 +10,6 @@ import importlib.util
 import math
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
 
@@ -18,6 +17,7 @@ from assembly import _tree, boundary_matrix_3d
 from assembly._kernels_tree import _interpolation_error, _lagrange, _leaf_points, _proxy_weights
 from assembly.quadrature_rules import gauss_legendre, gauss_legendre_table
 from qubo_bench.patches import extract_patches
+from assembly_cases import on_one_and_two_threads
 from test_assembly_far import entry_scale, far_error
 
 _BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_assembly.py"
@@ -180,14 +180,7 @@ def test_tree_agrees_with_the_direct_path_on_torus_bands(gap):
 
 def test_tree_is_the_same_on_one_and_two_threads():
     vertices, edges, edge_patch = _ring_loops(np.random.default_rng(5), n_loops=6, segments=400)
-    previous = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = boundary_matrix_3d(vertices, edges, edge_patch, 6, tree=True)
-        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        two = boundary_matrix_3d(vertices, edges, edge_patch, 6, tree=True)
-    finally:
-        numba.set_num_threads(previous)
+    one, two = on_one_and_two_threads(lambda: boundary_matrix_3d(vertices, edges, edge_patch, 6, tree=True))
     assert np.array_equal(one.Q, two.Q)
     assert np.array_equal(one.coincident.values, two.coincident.values)
 

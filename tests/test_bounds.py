@@ -115,13 +115,18 @@ def test_spins_that_are_not_optimal_do_not_give_a_false_proof():
     assert lower_bound(problem, spins=bad, max_sweeps=0).lower_bound <= optimum
 
 
-def test_certificate_is_below_the_true_eigenvalue_and_close_to_it():
-    rng = np.random.default_rng(4)
-    A = rng.standard_normal((60, 60))
+def _symmetric_with_multipliers(m, seed):
+    """A random symmetric (m, m) M with zero diagonal, multipliers y (m,), and λ_min(M − Diag y)."""
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((m, m))
     M = A + A.T
     np.fill_diagonal(M, 0.0)
-    y = rng.standard_normal(60)
-    exact = np.linalg.eigvalsh(M - np.diag(y))[0]
+    y = rng.standard_normal(m)
+    return M, y, np.linalg.eigvalsh(M - np.diag(y))[0]
+
+
+def test_certificate_is_below_the_true_eigenvalue_and_close_to_it():
+    M, y, exact = _symmetric_with_multipliers(60, seed=4)
     lam, info = certified_min_eigenvalue(M, y)
     assert lam <= exact
     assert exact - lam <= 1e-9 * np.abs(M).sum(axis=1).max()
@@ -170,12 +175,7 @@ def test_lanczos_that_does_not_converge_falls_back_to_the_dense_eigensolver(monk
 
     from solvers.bounds import BoundFailed
 
-    rng = np.random.default_rng(5)
-    A = rng.standard_normal((450, 450))
-    M = A + A.T
-    np.fill_diagonal(M, 0.0)
-    y = rng.standard_normal(450)
-    exact = np.linalg.eigvalsh(M - np.diag(y))[0]
+    M, y, exact = _symmetric_with_multipliers(450, seed=5)
 
     def no_convergence(*args, **kwargs):
         raise scipy.sparse.linalg.ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((450, 0)))
