@@ -187,7 +187,7 @@ def test_lanczos_that_does_not_converge_falls_back_to_the_dense_eigensolver(monk
         certified_min_eigenvalue(M, y, dense_limit=400)
 
 
-def test_a_failed_bound_leaves_the_other_instances_theirs(tmp_path, monkeypatch, capsys):
+def test_a_failed_bound_leaves_the_other_instances_theirs(tmp_path, monkeypatch):
     import solvers.bounds
     from qubo_bench.campaign.bounds import compute_bounds
     from qubo_bench.campaign.store import ResultStore
@@ -206,6 +206,7 @@ def test_a_failed_bound_leaves_the_other_instances_theirs(tmp_path, monkeypatch,
         return real(problem, **kwargs)
 
     monkeypatch.setattr(solvers.bounds, "lower_bound", failing_for_bad)
-    computed = compute_bounds(store.path, [Prepared("a" * 64, good), Prepared("b" * 64, bad)], [])
+    with pytest.warns(UserWarning) as caught:  # the CLI prints it as one 'qubo-bench: warning:' line
+        computed = compute_bounds(store.path, [Prepared("a" * 64, good), Prepared("b" * 64, bad)], [])
     assert set(computed) == {"a" * 64}
-    assert "test failure" in capsys.readouterr().err
+    assert "test failure" in " ".join(str(w.message) for w in caught)

@@ -17,8 +17,8 @@ import json
 import math
 import os
 import sqlite3
-import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -144,7 +144,7 @@ def compute_bounds(db, prepared, runs, *, max_n: int = DEFAULT_MAX_N, seed: int 
             try:
                 result = lower_bound(inst.problem, spins=spins, seed=seed)
             except BoundFailed as exc:  # no bound for this instance; the others still get theirs
-                print(f"qubo-bench: warning: instance {inst.key[:12]} (n = {inst.n}): {exc}", file=sys.stderr)
+                warnings.warn(f"instance {inst.key[:12]} (n = {inst.n}): {exc}", stacklevel=2)
                 continue
             computed[inst.key] = result
             row = (inst.key, result.lower_bound, result.wall_time, result.certificate, int(result.rigorous),

@@ -165,7 +165,7 @@ def best_energy_rows(runs, instances) -> list:
     Returns
     -------
     list of dict
-        ``family``, ``size``, ``n``, ``solver``, ``runs``, ``declined`` (the solver's own skips),
+        ``family``, ``size``, ``n``, ``instance``, ``instance_key``, ``solver``, ``runs``, ``declined`` (the solver's own skips),
         ``failed`` (errors and hard timeouts), ``best_energy``, ``reference_energy``, ``best_gap``,
         ``median_gap``, ``reached`` (share of runs reaching E*), ``median_time_to_best`` (seconds, over
         the runs that reached E*; inf when none did).
@@ -188,6 +188,7 @@ def best_energy_rows(runs, instances) -> list:
             "size": nominal_size(n),
             "n": n,
             "instance": group[0].get("instance") or record.get("label"),
+            "instance_key": key,
             "solver": solver,
             "runs": len(group),
             "declined": sum(r.get("status") == "skipped" for r in group),
@@ -296,7 +297,6 @@ def difficulty_rows(best_rows, runs) -> list:
         if run.get("reached") and not is_missing(gap):
             key = run["instance_key"]
             certified[key] = min(certified.get(key, math.inf), float(gap))
-    key_of = {(r.get("family"), nominal_size(int(r["n"])), int(r["n"])): r["instance_key"] for r in runs}
     groups = defaultdict(list)
     for row in best_rows:
         groups[(row["family"], row["size"], row["n"])].append(row)
@@ -314,6 +314,6 @@ def difficulty_rows(best_rows, runs) -> list:
         out.append({
             "family": family, "size": size, "n": n, "verdict": verdict, "ran": ran, "always": always,
             "ever": ever, "declined": sorted(r["solver"] for r in rows if r["solver"] not in ran),
-            "certified_gap": certified.get(key_of.get((family, size, n)), math.nan),
+            "certified_gap": certified.get(rows[0]["instance_key"], math.nan),
         })
     return out
