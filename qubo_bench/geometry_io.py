@@ -131,15 +131,15 @@ def drop_degenerate_faces(instance: Instance, *, source: str | None = None) -> I
     if n_dropped == 0:
         return dataclasses.replace(instance, meta=meta)
     where = f"{source}: " if source else ""
+    keep = ~mask
+    if not np.any(keep):  # before the warning: an error comes alone
+        raise InputError(f"{where}the geometry is empty: every face is degenerate")
     logger.warning(
         "warning: %sdropped %d degenerate face(s) (repeated vertex or zero %s)",
         where,
         n_dropped,
         "area" if instance.dim == 3 else "length",
     )
-    keep = ~mask
-    if not np.any(keep):
-        raise InputError(f"{where}the geometry is empty: every face is degenerate")
     return Instance(
         instance.vertices,
         instance.faces[keep],

@@ -1,18 +1,24 @@
 """Checks on the files a command is asked to read or write, made before anything is read or computed.
 
 One home for the rule "no command destroys data it was not asked to write": an output may not
-resolve to one of the command's inputs (symbolic links followed, hard links recognised by device
-and inode), and its directory must exist, so that the error names the path the user typed rather
-than a temporary file next to it.
+resolve to one of the command's inputs, nor to a file that belongs to an input (an SQLite store's
+``-wal``, ``-shm`` and ``-journal``, an OBJ's material libraries), whether by the same path, a
+symbolic link or a hard link (recognised by device and inode); and its directory must exist, so
+that the error names the path the user typed rather than a temporary file next to it.
 """
 
 from __future__ import annotations
 
 import os
+import re
 
 from qubo_bench.errors import InputError
 
-__all__ = ["same_file", "check_output", "check_input"]
+__all__ = ["same_file", "companions", "check_output", "check_input", "make_output_directory"]
+
+#: Files SQLite keeps beside a database, by suffix, and what they are called in messages.
+SQLITE_COMPANIONS = (("-wal", "write-ahead log"), ("-shm", "shared-memory index"), ("-journal", "rollback journal"))
+_MTLLIB = re.compile(rb"^[ \t]*mtllib[ \t]+(.+?)[ \t]*$", re.MULTILINE)
 
 
 def check_input(path) -> str:
@@ -26,15 +32,51 @@ def check_input(path) -> str:
 
 
 def same_file(a, b) -> bool:
-    """True when paths ``a`` and ``b`` name the same existing file (links followed)."""
+    """True when paths ``a`` and ``b`` name the same file: the same existing file (links followed,
+    hard links by device and inode) or, when one does not exist yet, the same resolved path."""
     try:
-        return os.path.samefile(a, b)
-    except (OSError, ValueError):  # either one missing or unreadable: not the same file
+        if os.path.samefile(a, b):
+            return True
+    except (OSError, ValueError):  # either one missing or unreadable: compare where they point
+        pass
+    try:
+        return os.path.realpath(a) == os.path.realpath(b)
+    except (OSError, ValueError):
         return False
 
 
+def _material_libraries(path: str) -> list:
+    """The ``mtllib`` files an OBJ names, as paths beside it (none when it cannot be read)."""
+    try:
+        with open(path, "rb") as handle:
+            text = handle.read()
+    except OSError:
+        return []
+    folder = os.path.dirname(path)
+    names = []
+    for match in _MTLLIB.finditer(text):
+        name = match.group(1).decode("utf-8", "replace").strip()
+        if name:
+            names.append(os.path.join(folder, name))
+    return names
+
+
+def companions(path) -> list:
+    """``(file, what it is)`` for every file that belongs to the input ``path`` besides itself.
+
+    An SQLite database's ``-wal``, ``-shm`` and ``-journal`` (for any input: overwriting a
+    write-ahead log loses the runs that are only in it), and an OBJ's ``mtllib`` material libraries.
+    The files need not exist.
+    """
+    path = os.fspath(path)
+    found = [(path + suffix, f"the {what} of") for suffix, what in SQLITE_COMPANIONS]
+    if path.lower().endswith(".obj") and os.path.isfile(path):
+        found += [(name, "a material library of") for name in _material_libraries(path)]
+    return found
+
+
 def check_output(output, inputs=(), *, what: str = "output", directory: bool = False) -> None:
-    """Refuse an ``output`` that is one of ``inputs`` or that lies in a missing directory.
+    """Refuse an ``output`` that is one of ``inputs`` or belongs to one, or lies in a missing directory.
 
     Parameters
     ----------
@@ -51,10 +93,13 @@ def check_output(output, inputs=(), *, what: str = "output", directory: bool = F
     Raises
     ------
     InputError
-        ``OUT: refusing to overwrite the input IN with -o (...)`` or ``OUT: directory D does not
-        exist``.
+        ``OUT: refusing to overwrite the input IN with -o (...)``, ``OUT: refusing to overwrite
+        IN-wal, the write-ahead log of the input IN, ...`` (any of :func:`companions`), or ``OUT:
+        directory D does not exist``.
     """
     output = os.fspath(output)
+    if not output.strip():
+        raise InputError(f"{what} needs a file name, got an empty one")
     for source in inputs:
         if source is None:
             continue
@@ -63,6 +108,10 @@ def check_output(output, inputs=(), *, what: str = "output", directory: bool = F
             detail = "" if os.path.abspath(output) == os.path.abspath(source) else " (the same file through a link)"
             raise InputError(f"{output}: refusing to overwrite the input {source} with {what}{detail}; "
                              "choose another output path")
+        for companion, relation in companions(source):
+            if same_file(output, companion):
+                raise InputError(f"{output}: refusing to overwrite {companion}, {relation} the input {source}, "
+                                 f"with {what}; choose another output path")
     if directory:  # created with its parents, like mkdir -p
         if os.path.exists(output) and not os.path.isdir(output):
             raise InputError(f"{output}: exists and is not a directory")
@@ -72,3 +121,12 @@ def check_output(output, inputs=(), *, what: str = "output", directory: bool = F
     parent = os.path.dirname(os.path.abspath(output))
     if not os.path.isdir(parent):
         raise InputError(f"{output}: directory {os.path.dirname(output) or parent} does not exist")
+
+
+def make_output_directory(path, *, what: str = "-o") -> None:
+    """Create the output directory ``path`` (with its parents) before any work, or fail in one line."""
+    path = os.fspath(path)
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot create the {what} directory ({exc.strerror or exc})") from None

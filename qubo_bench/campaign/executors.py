@@ -123,6 +123,14 @@ def run_in_thread_sandbox(task: dict, payload: dict, setup_limit: float = DEFAUL
     return sandbox.run(task, payload)
 
 
+#: Seconds to wait for a Dask scheduler before giving up (one error line).
+DASK_CONNECT_TIMEOUT = 30
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 class DaskExecutor:
     """Runs on a Dask ``distributed`` cluster.
 
@@ -150,15 +158,23 @@ class DaskExecutor:
             require_extra("dask", "the dask executor")
         self.scheduler = scheduler
         self.client = client
+        self._own_client = False
         self.setup_limit = setup_limit
 
     def _connect(self):
         from distributed import Client
 
         try:
-            return Client(self.scheduler, timeout=30)
+            return Client(self.scheduler, timeout=DASK_CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
-            raise InputError(f"cannot reach the Dask scheduler at {self.scheduler}: {exc}") from None
+            raise InputError(f"cannot reach the Dask scheduler at {self.scheduler}: {_one_line(exc)}") from None
+
+    def connect(self) -> None:
+        """Connect to the scheduler now (the command does it before it opens the store or builds
+        anything, so that an unreachable scheduler fails first, leaving nothing behind)."""
+        if self.client is None:
+            self.client = self._connect()
+            self._own_client = True
 
     def run(self, tasks, payloads, *, claim=None):
         """Run ``tasks`` on the cluster; yield ``(task, result)`` as they finish.
@@ -191,5 +207,6 @@ class DaskExecutor:
         finally:
             for future in futures:
                 future.cancel()
-            if self.client is None:
+            if self.client is None or self._own_client:
                 client.close()
+                self.client, self._own_client = None, False

@@ -88,7 +88,7 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
         Rows are written one transaction each, as runs finish.
     executor : LocalExecutor or DaskExecutor
     progress : bool
-        Show progress bars (tqdm, with ETA) on ``stream``.
+        Show progress bars (tqdm, with ETA) on ``stream`` when it is a terminal; erased at the end.
     stream : file, optional
         Where the bars go (default stderr).
     bounds_max_n : int, optional
@@ -101,14 +101,18 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
     """
     from tqdm import tqdm
 
+    from qubo_bench.progress import draw_progress
+
     stream = stream or sys.stderr
+    progress = progress and draw_progress(stream)  # bars on a terminal only, erased when done or failed
     began = time.monotonic()
     prepared = []
-    for spec in tqdm(campaign.instances, desc="instances", unit="inst", disable=not progress, file=stream,
-                     leave=False):
-        inst = prepare_instance(spec, campaign.assembly)
-        store.record_instance(inst.record())
-        prepared.append(inst)
+    with tqdm(campaign.instances, desc="instances", unit="inst", disable=not progress, file=stream,
+              leave=False) as specs:
+        for spec in specs:
+            inst = prepare_instance(spec, campaign.assembly)
+            store.record_instance(inst.record())
+            prepared.append(inst)
     prepare_time = time.monotonic() - began
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
@@ -133,7 +137,7 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
     tasks.sort(key=lambda t: (-t["n"], t["instance_key"]))
     payloads = {inst.key: inst.payload() for inst in prepared}
     bar = tqdm(total=len(tasks), desc=campaign.name, unit="run", disable=not progress, file=stream,
-               smoothing=0.1)
+               smoothing=0.1, leave=False)
     not_claimed = {"done": 0, "busy": 0}
     claim_lock = threading.Lock()
 

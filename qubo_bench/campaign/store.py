@@ -1,7 +1,9 @@
 """The results store: one SQLite file, one tidy row per run, safe to kill at any moment.
 
 Safety comes from SQLite itself: write-ahead logging, one transaction per recorded run, and a
-primary key on the run key with ``INSERT OR IGNORE``. A process killed mid-write (even by
+primary key on the run key with ``INSERT OR IGNORE``, and a UNIQUE index on the run's natural key
+(instance key, kind, solver, parameters, seed, time limit: ``NATURAL_KEY_COLUMNS``), so that no
+two rows can describe the same run even if two run keys were ever computed for it. A process killed mid-write (even by
 SIGKILL) leaves every committed run intact and never a duplicate; running the campaign again
 skips the runs already stored (resume). Only the campaign's main process writes.
 
@@ -25,8 +27,8 @@ import threading
 import time
 
 from qubo_bench.campaign.leases import Leases
-from qubo_bench.campaign.store_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION, inspect_store,
-                                              read_only_uri)
+from qubo_bench.campaign.store_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION, duplicate_runs,
+                                              inspect_store, read_only_uri)
 from qubo_bench.errors import InputError
 
 __all__ = ["ResultStore", "encode_spins", "decode_spins"]
@@ -79,6 +81,7 @@ class ResultStore(Leases):
         self.readonly = readonly
         self._lock = threading.RLock()
         self.owner = None
+        self._created = []
         state = inspect_store(self.path)
         if readonly and state == "missing":
             raise InputError(f"{self.path}: no such results database")
@@ -91,17 +94,60 @@ class ResultStore(Leases):
                 self._conn.row_factory = sqlite3.Row
                 self._conn.execute("SELECT COUNT(*) FROM runs").fetchone()
             else:
-                self._conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None, check_same_thread=False)
-                self._conn.row_factory = sqlite3.Row
-                self._conn.execute("PRAGMA journal_mode=WAL")
-                self._conn.execute("PRAGMA synchronous=FULL")
-                # One transaction: a runner creating the same store at the same moment sees no tables
-                # (an empty file) or every table with its version, never tables without a version.
-                self._conn.executescript(f"BEGIN IMMEDIATE;\n{SCHEMA_SQL}\nINSERT INTO schema (version) SELECT "
-                                         f"{SCHEMA_VERSION} WHERE NOT EXISTS (SELECT 1 FROM schema);\nCOMMIT;")
+                self._open_for_writing(state)
         except sqlite3.DatabaseError as exc:
             raise InputError(f"{self.path}: not a usable results database ({exc})") from None
         self._known_environments = set()
+
+    def _open_for_writing(self, state: str) -> None:
+        """Connect, create the tables (or add what an older store lacks: the natural-key index).
+
+        A failure leaves no file behind that was not there before (the store, its -wal, its -shm).
+        """
+        self._created = [p for p in (self.path, self.path + "-wal", self.path + "-shm") if not os.path.exists(p)]
+        self._conn = None
+        try:
+            self._conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None, check_same_thread=False)
+            self._conn.row_factory = sqlite3.Row
+            self._conn.execute("PRAGMA journal_mode=WAL")
+            self._conn.execute("PRAGMA synchronous=FULL")
+            if state == "store":
+                duplicates = duplicate_runs(self._conn)
+                if duplicates:
+                    raise InputError(
+                        f"{self.path}: written by an older qubo-bench, it holds {duplicates} duplicate runs (the same "
+                        "instance, solver, parameters, seed and time limit); it can still be read (report, export) but "
+                        "not written: run into a new --db")
+            # One transaction: a runner creating the same store at the same moment sees no tables
+            # (an empty file) or every table with its version, never tables without a version.
+            self._conn.executescript(f"BEGIN IMMEDIATE;\n{SCHEMA_SQL}\nINSERT INTO schema (version) SELECT "
+                                     f"{SCHEMA_VERSION} WHERE NOT EXISTS (SELECT 1 FROM schema);\nCOMMIT;")
+        except (sqlite3.Error, InputError) as exc:
+            if self._conn is not None:
+                self._conn.close()
+            self._remove_created()
+            if isinstance(exc, sqlite3.Error):
+                raise InputError(f"{self.path}: cannot write the results database ({exc})") from None
+            raise
+
+    def _remove_created(self) -> None:
+        for path in self._created:
+            try:
+                os.remove(path)
+            except OSError:
+                pass
+
+    def discard_if_unused(self) -> None:
+        """Close, and remove the store's files if this object created them and no run was stored.
+
+        For a command that fails before its first run: it leaves no empty store, -wal or -shm file.
+        """
+        with self._lock:
+            unused = (self.path in self._created and self.count_runs() == 0
+                      and not self._conn.execute("SELECT 1 FROM leases LIMIT 1").fetchone())  # nobody else uses it
+        self.close()
+        if unused:
+            self._remove_created()
 
     def close(self) -> None:
         with self._lock:

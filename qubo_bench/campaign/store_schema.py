@@ -16,7 +16,7 @@ import sqlite3
 from qubo_bench.errors import InputError
 
 __all__ = ["SCHEMA_VERSION", "RUN_COLUMNS", "WALL_CLOCK_COLUMNS", "WALL_CLOCK_INFO_KEYS", "without_wall_clock",
-           "INSTANCE_COLUMNS", "inspect_store", "sqlite_uri", "read_only_uri"]
+           "INSTANCE_COLUMNS", "NATURAL_KEY_COLUMNS", "duplicate_runs", "inspect_store", "sqlite_uri", "read_only_uri"]
 
 SCHEMA_VERSION = 1
 #: Columns of the ``runs`` table, in order (documented in docs/campaigns.md).
@@ -75,6 +75,7 @@ CREATE TABLE IF NOT EXISTS runs (
     accuracy_up_to_flip REAL, truth_mismatch INTEGER, environment_id TEXT, finished_at REAL
 );
 CREATE INDEX IF NOT EXISTS runs_by_instance ON runs (instance_key);
+{natural_key_index}
 CREATE TABLE IF NOT EXISTS leases (
     run_key TEXT PRIMARY KEY, owner TEXT NOT NULL, host TEXT, pid INTEGER, heartbeat REAL
 );
@@ -83,6 +84,23 @@ CREATE TABLE IF NOT EXISTS reference_optima (
     energy REAL, proven INTEGER, run_key TEXT, solver TEXT, updated_at REAL
 );
 """
+
+
+#: A run's natural key: what :func:`~qubo_bench.campaign.keys.run_key` hashes, as columns. The UNIQUE
+#: index on it makes a duplicate run impossible by construction, whatever the hash does (a store
+#: written before the index existed gets it when first opened for writing). NULL seeds and time
+#: limits are compared as values, not as SQL's all-distinct NULLs.
+NATURAL_KEY_COLUMNS = ("instance_key", "kind", "solver_name", "params", "seed", "time_limit")
+NATURAL_KEY_INDEX_SQL = ("CREATE UNIQUE INDEX IF NOT EXISTS runs_natural_key ON runs (instance_key, kind, solver_name, "
+                         "IFNULL(params, ''), IFNULL(seed, -1), IFNULL(time_limit, -1.0));")
+SCHEMA_SQL = SCHEMA_SQL.format(natural_key_index=NATURAL_KEY_INDEX_SQL)
+
+
+def duplicate_runs(conn) -> int:
+    """How many stored runs repeat another's natural key (0 in any store with the UNIQUE index)."""
+    sql = ("SELECT COALESCE(SUM(c - 1), 0) FROM (SELECT COUNT(*) AS c FROM runs GROUP BY instance_key, kind, "
+           "solver_name, IFNULL(params, ''), IFNULL(seed, -1), IFNULL(time_limit, -1.0) HAVING c > 1)")
+    return int(conn.execute(sql).fetchone()[0])
 
 
 def sqlite_uri(path: str, **query) -> str:

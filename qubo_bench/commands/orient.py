@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+import math
 import os
-import sys
 import time
 
 from qubo_bench.errors import InputError
@@ -20,7 +20,11 @@ LARGE_INPUT_FACES = 20000
 
 def add_arguments(parser) -> None:
     parser.add_argument("input", metavar="IN", help="mesh (OBJ, OFF, PLY, STL, ...), SVG/DXF polylines or instance .npz")
-    parser.add_argument("-o", "--output", required=True, metavar="OUT", help="output file; the format follows its suffix")
+    parser.add_argument("-o", "--output", default=None, metavar="OUT",
+                        help="output file; the format follows its suffix (never IN: see --in-place)")
+    parser.add_argument("--in-place", action="store_true",
+                        help="instead of -o: replace IN by its oriented version, in IN's format (written to a "
+                        "temporary file beside it, then renamed over it)")
     parser.add_argument("--energy", choices=ENERGIES, default=None,
                         help=f"energy to minimize (default: {DEFAULT_ENERGY})")
     parser.add_argument("--baseline", choices=BASELINES, default=None, help="use a baseline orienter instead of an energy")
@@ -53,9 +57,20 @@ def _orienter(args):
     if args.baseline is not None:
         if args.energy is not None:
             raise InputError("give either --energy or --baseline, not both")
+        ignored = [flag for flag, given in (("--solver", args.solver != "auto"), ("--param", bool(args.param)),
+                                            ("--time-limit", args.time_limit is not None), ("--eps", args.eps is not None),
+                                            ("--lam", args.lam is not None), ("--mu", args.mu is not None),
+                                            ("--no-connect", not args.connect)) if given]
+        if ignored:
+            raise InputError(f"{', '.join(ignored)} {'applies' if len(ignored) == 1 else 'apply'} to the energies, "
+                             f"not to --baseline {args.baseline}")
+        if args.max_rays is not None and args.baseline != "rays":
+            raise InputError(f"--max-rays applies to --energy dirichlet+rays and --baseline rays, not --baseline {args.baseline}")
         params = {"max_rays": args.max_rays} if args.baseline == "rays" and args.max_rays is not None else {}
         return get_orienter(args.baseline, **params)
     args.energy = args.energy or DEFAULT_ENERGY
+    if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise InputError(f"--time-limit must be a positive number of seconds, got {args.time_limit!r}")
     params = {"solver": args.solver, "solver_params": parse_params(args.param), "time_limit": args.time_limit,
               "connect": args.connect}
     if args.max_rays is not None:
@@ -124,21 +139,64 @@ def _write(source, output, instance, flipped, say) -> str:
     return "vertices and polygons only (attributes are kept when OUT has IN's mesh format)"
 
 
+def _write_in_place(source, target, instance, flipped, say) -> str:
+    """Write the oriented geometry to a temporary file beside ``target`` and rename it over ``target``.
+
+    The rename is atomic: a failure or a kill at any moment leaves ``target`` whole, old or new.
+    Other hard links to the file keep the old content (a rename gives the name a new file).
+    """
+    import shutil
+    import tempfile
+
+    folder, name = os.path.split(target)
+    stem, suffix = os.path.splitext(name)
+    handle, temporary = tempfile.mkstemp(prefix=f".{stem}.", suffix=f".orienting{suffix}", dir=folder or ".")
+    os.close(handle)
+    try:
+        written = _write(source, temporary, instance, flipped, say)
+        shutil.copymode(target, temporary)
+        os.replace(temporary, target)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+        raise
+    return written.replace(temporary, target)
+
+
 def run(args) -> int:
+    from qubo_bench.progress import status_line
+
+    with status_line(not args.quiet) as stage:  # "... stage" lines of large inputs, erased at the end
+        return _run(args, stage)
+
+
+def _run(args, stage) -> int:
     import numpy as np
 
     from qubo_bench.geometry_io import WRITE_FORMATS, load_geometry
 
     def say(text):
-        if not args.quiet:
-            print(text, file=sys.stderr if text.startswith("...") else sys.stdout, flush=True)
+        if text.startswith("..."):
+            if stage is not None:
+                stage(text)
+        elif not args.quiet:
+            print(text, flush=True)
 
-    from qubo_bench.paths import check_output
+    from qubo_bench.paths import check_input, check_output
 
-    check_output(args.output, [], what="-o")  # OUT may be IN: orient edits a mesh in place
-    out_format = os.path.splitext(args.output)[1].lower().lstrip(".")
+    if args.in_place == (args.output is not None):
+        raise InputError("orient needs -o OUT, or --in-place to replace IN" if not args.in_place
+                         else "give -o OUT or --in-place, not both")
+    if args.in_place:
+        check_input(args.input)
+        target = os.path.realpath(args.input)  # through a symbolic link: the file it points to is replaced
+    else:
+        check_output(args.output, [args.input], what="-o")
+        target = args.output
+    out_format = os.path.splitext(target)[1].lower().lstrip(".")
     if out_format not in WRITE_FORMATS:
-        raise InputError(f"{args.output}: cannot write format '.{out_format}' (choose one of {', '.join(WRITE_FORMATS)})")
+        what = f"--in-place: cannot write {args.input}'s format" if args.in_place else f"{args.output}: cannot write format"
+        raise InputError(f"{what} '.{out_format}' (choose one of {', '.join(WRITE_FORMATS)})")
     orienter = _orienter(args)
     start = time.perf_counter()
     instance = load_geometry(args.input)
@@ -173,13 +231,16 @@ def run(args) -> int:
     flipped[kept] = oriented
 
     start = time.perf_counter()
-    written = _write(args.input, args.output, instance, flipped, say)
+    if args.in_place:
+        written = _write_in_place(args.input, target, instance, flipped, say)
+    else:
+        written = _write(args.input, args.output, instance, flipped, say)
     write_time = time.perf_counter() - start
 
     stages = {"read": read_time, **info["stage_times"], "write": write_time}
     n_polygons = instance.n_faces if instance.face_source is None else len(np.unique(instance.face_source))
     shape = f"{n_polygons} polygons, {instance.n_faces} triangles" if n_polygons != instance.n_faces else f"{instance.n_faces} faces"
-    say(f"{args.input} -> {args.output}: {shape}, {instance.dim}D")
+    say(f"{args.input} -> {args.output or args.input + ' (in place)'}: {shape}, {instance.dim}D")
     say(f"orienter: {orienter.label}")
     if "n_patches" in info:
         say(f"patches: {info['n_patches']}")

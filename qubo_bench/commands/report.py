@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 
 NAME = "report"
 HELP = "write the tables (Markdown, CSV, LaTeX), figures (PNG, PDF) and galleries of a results store"
@@ -41,10 +40,14 @@ def run(args) -> int:
 
     from qubo_bench.report.build import build_report
 
-    progress = None if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
-    written = build_report(args.db, args.output, references=args.reference, n_boot=args.bootstrap,
-                           seed=args.seed, gallery=not args.no_gallery, gallery_size=args.gallery_size,
-                           progress=progress)
+    from qubo_bench.paths import make_output_directory
+    from qubo_bench.progress import status_line
+
+    make_output_directory(args.output, what="-o")  # before any work: /proc/rep fails here, alone
+    with status_line(not args.quiet) as progress:
+        written = build_report(args.db, args.output, references=args.reference, n_boot=args.bootstrap,
+                               seed=args.seed, gallery=not args.no_gallery, gallery_size=args.gallery_size,
+                               progress=progress)
     n_files = len(written["tables"]) + len(written["figures"]) + len(written["galleries"]) + 1
     print(f"wrote {n_files} files to {args.output}; start at {written['readme']}")
     return 0

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 
 NAME = "reproduce"
 HELP = "re-run the seed paper's experiments (2D/3D good and failure cases) by exhaustive search"
@@ -26,9 +25,13 @@ def run(args) -> int:
     if args.seeds is not None and args.seeds < 1:
         raise InputError(f"--seeds must be at least 1, got {args.seeds}")
     check_output(args.output, [], what="-o", directory=True)
-    progress = None if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
+    from qubo_bench.paths import make_output_directory
+    from qubo_bench.progress import status_line
+
+    make_output_directory(args.output, what="-o")
     seeds = None if args.seeds is None else range(args.seeds)
-    out = run_reproduce(args.output, quick=args.quick, seeds=seeds, progress=progress)
+    with status_line(not args.quiet) as progress:
+        out = run_reproduce(args.output, quick=args.quick, seeds=seeds, progress=progress)
     held = sum(r.verdict == "holds" for r in out["results"])
     print(f"the paper's claim holds on {held} of {len(out['results'])} cases; "
           f"wrote {len(out['paths'])} files; start at {out['readme']}")

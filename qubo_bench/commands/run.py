@@ -57,6 +57,8 @@ def run(args) -> int:
     from qubo_bench.errors import InputError
     from qubo_bench.paths import check_output
 
+    if not args.db.strip():
+        raise InputError("--db needs a file name, got an empty one (SQLite would keep the runs in memory and lose them)")
     if args.shipped is not None:
         if args.campaign is not None:
             raise InputError("give a campaign file or --campaign NAME, not both")
@@ -88,10 +90,17 @@ def run(args) -> int:
               f"{len(campaign.solvers)} solver configurations, {runs} runs at most (before skip rules); every "
               f"instance builds; {args.db} {where}")
         return 0
-    with ResultStore(args.db) as store:
+    if args.executor == "dask":
+        executor.connect()  # an unreachable scheduler fails now, before the store exists
+    store = ResultStore(args.db)
+    try:
         outcome = run_campaign(campaign, store, executor, progress=not args.quiet, bounds_max_n=args.bounds)
         # This campaign's runs, under this campaign's labels.
         read = scoring.read_scored(store, references=campaign.references, labels=outcome.run_keys)
+    except BaseException:
+        store.discard_if_unused()  # a failure before the first run leaves no empty store, -wal or -shm
+        raise
+    store.close()
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
     others = f", {outcome.by_others} being run by another runner on {args.db}" if outcome.by_others else ""
     line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "
