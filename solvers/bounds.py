@@ -187,7 +187,21 @@ def certified_min_eigenvalue(M, y, *, dense_limit: int = DENSE_LIMIT, seed: int 
     raise BoundFailed(f"bound: Cholesky failed at every shift below the eigenvalue estimate {estimate!r}")
 
 
-def _sdp_multipliers(M, *, rank, max_sweeps, tol, seed, start=None) -> tuple[np.ndarray, dict]:
+#: Seconds one call of the sweep kernel may take before the time limit and the progress are looked at.
+_SWEEP_CHUNK_SECONDS = 0.25
+
+
+def _sdp_multipliers(M, *, rank, max_sweeps, tol, seed, start=None, deadline=None,
+                     progress=None) -> tuple[np.ndarray, dict]:
+    """Multipliers y (m,) from the mixing method, and ``rank``, ``sweeps``, ``sdp_estimate``.
+
+    The sweeps run in chunks (one kernel call each, sized to take about
+    :data:`_SWEEP_CHUNK_SECONDS`): between two chunks ``progress`` is told and the ``deadline``
+    (a ``time.perf_counter()`` value) looked at. A chunk continues exactly where the previous one
+    stopped, so the sweeps, and y, do not depend on the chunking: without a deadline the result
+    is the same at any speed. A deadline stops the sweeps early (``info["stopped_by"] =
+    "time_limit"``); y is then less good, and the bound still certified.
+    """
     m = M.shape[0]
     rng = np.random.default_rng(seed)
     V = rng.standard_normal((m, rank))  # (m, r)
@@ -195,9 +209,26 @@ def _sdp_multipliers(M, *, rank, max_sweeps, tol, seed, start=None) -> tuple[np.
         V *= 1e-3
         V[:, 0] += start
     V /= np.linalg.norm(V, axis=1, keepdims=True)
-    sweeps, objective = mixing_sweeps(M, V, max_sweeps, tol)
+    sweeps, objective, chunk, stopped_by = 0, 0.0, 1, None
+    while sweeps < max_sweeps:
+        began = time.perf_counter()
+        done, objective = mixing_sweeps(M, V, min(chunk, max_sweeps - sweeps), tol)
+        sweeps += int(done)
+        if done < chunk and sweeps < max_sweeps:  # the kernel's own stopping rule: converged
+            break
+        if progress is not None:
+            progress(f"bound: SDP sweep {sweeps} of at most {max_sweeps} (m = {m}, rank {rank}), "
+                     f"estimate {float(objective):.6g}")
+        if deadline is not None and time.perf_counter() >= deadline and sweeps < max_sweeps:
+            stopped_by = "time_limit"
+            break
+        if time.perf_counter() - began < _SWEEP_CHUNK_SECONDS / 2:
+            chunk *= 2
     y = np.einsum("ik,ik->i", V, M @ V)  # (m,) Lagrange multipliers vᵢ·(MV)ᵢ
-    return y, {"rank": rank, "sweeps": int(sweeps), "sdp_estimate": float(objective)}
+    info = {"rank": rank, "sweeps": sweeps, "sdp_estimate": float(objective)}
+    if stopped_by is not None:
+        info["stopped_by"] = stopped_by
+    return y, info
 
 
 def _homogeneous_spins(problem, spins) -> np.ndarray:
@@ -213,7 +244,8 @@ def _sum_down(terms) -> float:
 
 
 def lower_bound(problem: IsingProblem, *, spins=None, rank: int | None = None, max_sweeps: int = 2000,
-                tol: float = 1e-12, dense_limit: int = DENSE_LIMIT, seed: int = 0) -> BoundResult:
+                tol: float = 1e-12, dense_limit: int = DENSE_LIMIT, seed: int = 0, time_limit: float | None = None,
+                progress=None) -> BoundResult:
     """A certified lower bound on min over s ∈ {±1}ⁿ of E(s) = sᵀQs + hᵀs + offset.
 
     Parameters
@@ -232,6 +264,14 @@ def lower_bound(problem: IsingProblem, *, spins=None, rank: int | None = None, m
         Largest homogenised size m certified by dense Cholesky (rigorous); Lanczos above.
     seed : int
         Start of the factor and of Lanczos.
+    time_limit : float, optional
+        Seconds (from the call) after which the SDP sweeps stop, the best multipliers so far then
+        certified (``info["stopped_by"] = "time_limit"``): a time budget, so the bound depends on
+        the machine and its load. The certificate's eigenvalue and Cholesky steps come after it
+        (about m³/3 flops). None: the sweeps end on ``max_sweeps`` or ``tol`` alone (same result
+        on any machine).
+    progress : callable, optional
+        ``progress(text)`` is told the sweep count and each stage as it starts.
 
     Returns
     -------
@@ -243,6 +283,9 @@ def lower_bound(problem: IsingProblem, *, spins=None, rank: int | None = None, m
     dense_limit = check_int("bound", "dense_limit", dense_limit, minimum=1)
     tol = check_float("bound", "tol", tol, minimum=0.0)
     rank = check_int("bound", "rank", rank, minimum=1, allow_none=True)
+    time_limit = check_float("bound", "time_limit", time_limit, positive=True, allow_none=True)
+    deadline = None if time_limit is None else start_time + time_limit
+    say = progress if progress is not None else (lambda text: None)
     if max_sweeps == 0 and spins is None:
         raise ValueError("bound: max_sweeps = 0 needs spins to take the multipliers from")
     n = problem.n
@@ -256,6 +299,7 @@ def lower_bound(problem: IsingProblem, *, spins=None, rank: int | None = None, m
     t = None
     if spins is not None:
         t = _homogeneous_spins(problem, spins)
+        say(f"bound: multipliers of the given spins (m = {m})")
         y = t * (M @ t)
         lam, vec = _estimate_min_eigenvalue(_with_diagonal(M, -y), seed)
         candidates.append((float(y.sum() + m * lam), "spins", y, {}))
@@ -266,10 +310,14 @@ def lower_bound(problem: IsingProblem, *, spins=None, rank: int | None = None, m
     if max_sweeps > 0 and not tight:
         r = rank if rank is not None else math.ceil(math.sqrt(2.0 * m))
         r = min(r, m)
-        y, info = _sdp_multipliers(M, rank=r, max_sweeps=max_sweeps, tol=tol, seed=seed, start=t)
+        say(f"bound: SDP sweeps (m = {m}, rank {r})")
+        y, info = _sdp_multipliers(M, rank=r, max_sweeps=max_sweeps, tol=tol, seed=seed, start=t,
+                                   deadline=deadline, progress=progress)
+        say(f"bound: smallest eigenvalue of {m} rows")
         lam, vec = _estimate_min_eigenvalue(_with_diagonal(M, -y), seed)
         candidates.append((float(y.sum() + m * lam), "sdp", y, info))
     estimate, source, y, info = max(candidates, key=lambda c: c[0])
+    say(f"bound: certificate ({'Cholesky' if m <= dense_limit else 'Lanczos'} of {m} rows)")
     lam, cert = certified_min_eigenvalue(M, y, dense_limit=dense_limit, seed=seed)
     terms = constant + [float(v) for v in y]
     product = m * lam

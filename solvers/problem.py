@@ -21,16 +21,19 @@ import scipy.sparse
 __all__ = ["IsingProblem", "ising_energy", "ising_energies", "sparsify", "check_real_array"]
 
 
-def check_real_array(value, what: str) -> np.ndarray:
+def check_real_array(value, what: str, *, allow_bool: bool = True) -> np.ndarray:
     """``value`` as a float64 array, refusing complex, string, boolean-object and object input.
 
     numpy would cast complex to real with only a warning (dropping the imaginary part) and
-    parse strings of digits: both hide a wrong input, so both are refused here.
+    parse strings of digits: both hide a wrong input, so both are refused here; with
+    ``allow_bool=False`` so are booleans (a boolean Q or h is a mask saved by mistake).
     """
     array = value.data if scipy.sparse.issparse(value) else np.asarray(value)
     kind = array.dtype.kind
     if kind == "c":
         raise ValueError(f"{what} is complex ({array.dtype}); only real numbers are allowed")
+    if kind == "b" and not allow_bool:
+        raise ValueError(f"{what} holds booleans (dtype bool), not numbers")
     if kind not in "fiub":
         raise ValueError(f"{what} must hold real numbers, got an array of dtype {array.dtype}")
     return np.asarray(array, dtype=np.float64)
@@ -82,16 +85,20 @@ _BLOCK = 1024  # rows/columns per block of the symmetry check: bounded temporari
 
 
 def _symmetric_dense(Q) -> np.ndarray:
-    Q = np.array(check_real_array(Q, "Q"), dtype=np.float64, copy=True)
+    Q = np.array(check_real_array(Q, "Q", allow_bool=False), dtype=np.float64, copy=True)
     if Q.ndim != 2 or Q.shape[0] != Q.shape[1]:
         raise ValueError(f"Q must be a square (n, n) matrix, got shape {Q.shape}")
     n = Q.shape[0]
-    largest = 0.0
+    largest = total = 0.0
     for a in range(0, n, _BLOCK):
         rows = Q[a : a + _BLOCK]
         if not np.all(np.isfinite(rows)):
             raise ValueError("Q has NaN or infinite entries")
-        largest = max(largest, float(np.max(np.abs(rows))))
+        if rows.size:
+            largest = max(largest, float(np.max(np.abs(rows))))
+            with np.errstate(over="ignore"):
+                total += float(np.abs(rows).sum())
+    _check_scale(total, largest, "Q")
     tol = 1e-12 * max(1.0, largest)
     # Blocks (I, J) with I ≤ J: check |Q_IJ − Q_JIᵀ| ≤ tol, then set both to their mean
     # (bit for bit (Q + Qᵀ)/2, without an n² temporary).
@@ -113,8 +120,19 @@ def _symmetric_dense(Q) -> np.ndarray:
     return Q
 
 
+#: Largest sum of |Q_ij| + |h_i| + |offset| a problem may have: past it energies (and the squares
+#: that norms, eigenvalue solvers and the bound's certificate form) overflow float64.
+MAX_ENERGY_SCALE = 1e150
+
+
+def _check_scale(total: float, largest: float, what: str) -> None:
+    if not total <= MAX_ENERGY_SCALE:  # also catches an overflow to inf
+        raise ValueError(f"{what} has entries too large for float64 energies (largest magnitude {largest:.3g}, "
+                         f"sum of magnitudes {total:.3g} > {MAX_ENERGY_SCALE:g}); rescale the problem")
+
+
 def _symmetric_csr(Q) -> scipy.sparse.csr_matrix:
-    check_real_array(Q, "Q")
+    check_real_array(Q, "Q", allow_bool=False)
     if Q.ndim != 2 or Q.shape[0] != Q.shape[1]:
         raise ValueError(f"Q must be a square (n, n) matrix, got shape {Q.shape}")
     Q = scipy.sparse.csr_matrix(Q, dtype=np.float64, copy=True)
@@ -122,6 +140,8 @@ def _symmetric_csr(Q) -> scipy.sparse.csr_matrix:
     if not np.all(np.isfinite(Q.data)):
         raise ValueError("Q has NaN or infinite entries")
     scale = max(1.0, float(np.abs(Q.data).max())) if Q.nnz else 1.0
+    with np.errstate(over="ignore"):
+        _check_scale(float(np.abs(Q.data).sum()), scale if Q.nnz else 0.0, "Q")
     asymmetry = abs(Q - Q.T)
     if asymmetry.nnz and asymmetry.max() > 1e-12 * scale:
         i, j = (int(v[0]) for v in np.nonzero(asymmetry == asymmetry.max()))
@@ -168,18 +188,23 @@ class IsingProblem:
         if self.h is None:
             h = np.zeros(n)
         else:
-            h = np.array(check_real_array(self.h, "h"), dtype=np.float64, copy=True).reshape(-1)
-        if h.shape != (n,):
+            h = np.array(check_real_array(self.h, "h", allow_bool=False), dtype=np.float64, copy=True)
+        if h.shape != (n,):  # (n, 1) included: a column is a different array, not a spelling of h
             raise ValueError(f"h must have shape ({n},), got {h.shape}")
         if not np.all(np.isfinite(h)):
             raise ValueError("h has NaN or infinite entries")
+        with np.errstate(over="ignore"):
+            _check_scale(float(np.abs(h).sum()), float(np.abs(h).max()) if n else 0.0, "h")
         offset = check_real_array(self.offset, "offset")
         if offset.ndim != 0:
             raise ValueError(f"offset must be a number, got shape {offset.shape}")
         offset = float(offset)
         if not np.isfinite(offset):
             raise ValueError("offset is not finite")
-        dropped = float(check_real_array(self.dropped_mass, "dropped_mass"))
+        dropped = check_real_array(self.dropped_mass, "dropped_mass")
+        if dropped.ndim != 0:
+            raise ValueError(f"dropped_mass must be a number, got shape {dropped.shape}")
+        dropped = float(dropped)
         if not (np.isfinite(dropped) and dropped >= 0.0):
             raise ValueError(f"dropped_mass must be a finite number ≥ 0, got {self.dropped_mass!r}")
         h.setflags(write=False)

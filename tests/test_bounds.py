@@ -210,3 +210,30 @@ def test_a_failed_bound_leaves_the_other_instances_theirs(tmp_path, monkeypatch)
         computed = compute_bounds(store.path, [Prepared("a" * 64, good), Prepared("b" * 64, bad)], [])
     assert set(computed) == {"a" * 64}
     assert "test failure" in " ".join(str(w.message) for w in caught)
+
+
+def test_sweeps_in_chunks_give_the_bound_of_one_kernel_call(monkeypatch):
+    """The sweeps run in chunks (for the time limit and progress): the result does not depend on them."""
+    import solvers.bounds as bounds
+
+    problem = random_problem(40, seed=3)
+    whole = lower_bound(problem, seed=1, max_sweeps=60)
+    monkeypatch.setattr(bounds, "_SWEEP_CHUNK_SECONDS", 0.0)  # one sweep per kernel call
+    told = []
+    chunked = lower_bound(problem, seed=1, max_sweeps=60, progress=told.append)
+    assert chunked.lower_bound == whole.lower_bound and chunked.info["sweeps"] == whole.info["sweeps"]
+    assert any("SDP sweep" in text for text in told) and "stopped_by" not in chunked.info
+
+
+def test_a_time_limit_stops_the_sweeps_and_still_certifies(monkeypatch):
+    import solvers.bounds as bounds
+
+    problem = random_problem(14, seed=4)
+    monkeypatch.setattr(bounds, "_SWEEP_CHUNK_SECONDS", 0.0)
+    clock = iter(range(0, 10**6, 10))  # every reading 10 s later: the deadline passes after one chunk
+    monkeypatch.setattr(bounds.time, "perf_counter", lambda: float(next(clock)))
+    stopped = lower_bound(problem, seed=1, max_sweeps=500, tol=0.0, time_limit=5.0)
+    assert stopped.info["stopped_by"] == "time_limit" and stopped.info["sweeps"] < 500
+    assert stopped.lower_bound <= brute_force(problem)[0] + 1e-9
+    with pytest.raises(ValueError, match="time_limit"):
+        lower_bound(problem, time_limit=float("inf"))

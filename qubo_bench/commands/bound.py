@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 
+from qubo_bench.commands._options import seconds, solver_seed
 from qubo_bench.errors import InputError
 
 NAME = "bound"
@@ -24,12 +25,13 @@ def add_arguments(parser) -> None:
     parser.add_argument("--solver", default=None, metavar="NAME",
                         help="run this solver first and use its spins as a candidate certificate")
     parser.add_argument("--param", action="append", default=[], metavar="K=V", help="parameter of --solver, repeatable")
-    parser.add_argument("--time-limit", type=float, default=None, metavar="T", help="seconds for --solver")
+    parser.add_argument("--time-limit", type=seconds, default=None, metavar="T",
+                        help="seconds for --solver, and for the bound itself (past it: the best certificate so far)")
     parser.add_argument("--rank", type=int, default=None, help="Burer–Monteiro rank (default ⌈√(2m)⌉)")
     parser.add_argument("--max-sweeps", type=int, default=2000, help="mixing-method sweeps at most (0: spins only)")
     parser.add_argument("--dense-limit", type=int, default=None, metavar="M",
                         help="largest size certified by dense Cholesky (default 5000); Lanczos above")
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (factor start, Lanczos, solver)")
+    parser.add_argument("--seed", type=solver_seed, default=0, metavar="S", help="random seed (factor start, Lanczos, solver)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -59,11 +61,15 @@ def run(args) -> int:
         result = run_solver(solver, problem, time_limit=args.time_limit, seed=args.seed, catch_errors=False)
         spins = result.spins
         payload.update(solver=result.solver, energy=result.energy, solver_wall_time=result.wall_time)
+    from qubo_bench.progress import status_line
+
     try:
-        bound = lower_bound(problem, spins=spins, rank=args.rank, max_sweeps=args.max_sweeps,
-                            dense_limit=DENSE_LIMIT if args.dense_limit is None else args.dense_limit, seed=args.seed)
+        with status_line(not args.json) as progress:
+            bound = lower_bound(problem, spins=spins, rank=args.rank, max_sweeps=args.max_sweeps,
+                                dense_limit=DENSE_LIMIT if args.dense_limit is None else args.dense_limit,
+                                seed=args.seed, time_limit=args.time_limit, progress=progress)
     except BoundFailed as exc:
-        raise InputError(str(exc)) from None
+        raise InputError(f"{args.problem}: {exc}") from None
     payload.update(bound.to_dict())
     if spins is not None:
         gap = certified_gap(payload["energy"], bound.lower_bound, problem.energy_scale)
@@ -80,6 +86,9 @@ def run(args) -> int:
                      f"relative {payload['relative_gap']:.3g})")
         if payload["certified_optimal"]:
             lines.append("optimal       certified")
+    if bound.info.get("stopped_by") == "time_limit":
+        lines.append(f"time limit    reached: SDP stopped after {bound.info['sweeps']} of at most {args.max_sweeps} "
+                     f"sweeps (a time budget: the bound depends on the machine's speed)")
     lines.append(f"wall time     {bound.wall_time:.3f} s")
     print("\n".join(lines))
     return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from qubo_bench.commands._options import instance_seed
 from qubo_bench.errors import InputError
 
 NAME = "generate"
@@ -23,7 +24,7 @@ def _all_parameters() -> dict:
 def add_arguments(parser) -> None:
     parser.add_argument("family", metavar="FAMILY", nargs="?", help="instance family (see --list)")
     parser.add_argument("-o", "--output", metavar="FILE.npz", help="instance file to write")
-    parser.add_argument("--seed", default=0, type=int, help="random seed (default 0); same seed, same instance")
+    parser.add_argument("--seed", default=0, type=instance_seed, help="random seed (default 0); same seed, same instance")
     parser.add_argument("--mesh", metavar="IN", help="closed, consistently oriented mesh to use as the base shape")
     parser.add_argument(
         "--param",

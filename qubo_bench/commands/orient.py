@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import math
 import os
 import time
 
+from qubo_bench.commands._options import seconds, solver_seed
 from qubo_bench.errors import InputError
 
 NAME = "orient"
@@ -36,8 +36,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--eps", type=float, default=None, help="softening length relative to the bounding-box diagonal")
     parser.add_argument("--lam", type=float, default=None, help="visibility weight λ of the dirichlet+rays energy (default 16)")
     parser.add_argument("--mu", type=float, default=None, help="prior weight μ of the dirichlet+winding energy (default 1)")
-    parser.add_argument("--time-limit", type=float, default=None, help="solver time limit in seconds")
-    parser.add_argument("--seed", type=int, default=0, help="seed for the solver and the rays (default 0)")
+    parser.add_argument("--time-limit", type=seconds, default=None, help="solver time limit in seconds")
+    parser.add_argument("--seed", type=solver_seed, default=0, help="seed for the solver and the rays (default 0)")
     parser.add_argument(
         "--weld", type=float, default=None,
         help="merge vertices closer than this times the bounding-box diagonal before orienting "
@@ -69,8 +69,6 @@ def _orienter(args):
         params = {"max_rays": args.max_rays} if args.baseline == "rays" and args.max_rays is not None else {}
         return get_orienter(args.baseline, **params)
     args.energy = args.energy or DEFAULT_ENERGY
-    if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
-        raise InputError(f"--time-limit must be a positive number of seconds, got {args.time_limit!r}")
     params = {"solver": args.solver, "solver_params": parse_params(args.param), "time_limit": args.time_limit,
               "connect": args.connect}
     if args.max_rays is not None:

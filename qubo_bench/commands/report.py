@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from qubo_bench.commands._options import solver_seed
 
 NAME = "report"
 HELP = "write the tables (Markdown, CSV, LaTeX), figures (PNG, PDF) and galleries of a results store"
@@ -14,7 +15,7 @@ def add_arguments(parser) -> None:
                         help="solver whose runs count for the reference optimum (repeatable; default all)")
     parser.add_argument("--bootstrap", type=int, default=200, metavar="B",
                         help="bootstrap resamples for the TTS99 intervals (default 200)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    parser.add_argument("--seed", type=solver_seed, default=0, help="seed of the bootstrap (default 0)")
     parser.add_argument("--no-gallery", action="store_true", help="skip the picture galleries")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     parser.add_argument("--gallery-size", type=int, default=3, metavar="K",

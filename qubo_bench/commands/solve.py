@@ -5,6 +5,7 @@ from __future__ import annotations
 import ast
 import json
 
+from qubo_bench.commands._options import solver_seed
 from qubo_bench.errors import InputError
 
 NAME = "solve"
@@ -27,7 +28,7 @@ def add_arguments(parser) -> None:
                         "(default 2T + 10 with --time-limit T, else none)")
     parser.add_argument("--setup-limit", type=float, default=None, metavar="S",
                         help="seconds the solver's process may take to start (default 300)")
-    parser.add_argument("--seed", type=int, default=None, metavar="S", help="random seed in [0, 2**32)")
+    parser.add_argument("--seed", type=solver_seed, default=None, metavar="S", help="random seed in [0, 2**32)")
     parser.add_argument("--index", type=int, default=None, metavar="K",
                         help="instance number (1-based) in an OR-Library file")
     parser.add_argument("--method", default=None, help="geometry only: assembly method (default boundary)")

@@ -11,6 +11,9 @@ every writer takes one.
 
 from __future__ import annotations
 
+import zipfile
+import zlib
+
 import numpy as np
 
 from solvers.formats.bqm import BQM_MAGIC, bqm_bytes, bqm_to_problem, problem_to_bqm, read_bqm, write_bqm
@@ -63,7 +66,7 @@ def detect_format(path) -> str | None:
         try:
             with np.load(path, allow_pickle=False) as archive:
                 return "energy-npz" if "Q" in archive.files or "Q_data" in archive.files else None
-        except (OSError, ValueError):
+        except (OSError, ValueError, zipfile.BadZipFile, zlib.error, EOFError):  # damaged: its reader says how
             return None
     try:
         text = head.decode("utf-8")

@@ -102,7 +102,10 @@ def read_bqm(path) -> IsingProblem:
         bqm = dimod.BinaryQuadraticModel.from_file(data)
     except Exception as exc:  # dimod raises several types for a corrupt file
         raise ProblemFileError(f"{path}: corrupt dimod BQM file ({exc})") from None
-    problem, _ = bqm_to_problem(bqm, name=Path(path).stem, meta={"source": os.fspath(path), "format": "bqm"})
+    try:
+        problem, _ = bqm_to_problem(bqm, name=Path(path).stem, meta={"source": os.fspath(path), "format": "bqm"})
+    except ValueError as exc:  # NaN or infinite coefficients, entries too large
+        raise ProblemFileError(f"{path}: {exc}") from None
     return problem
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -100,7 +102,11 @@ def _read_sparse_q(path, archive):
     missing = [key for key in SPARSE_Q_KEYS[:4] if key not in archive.files]
     if missing:
         raise ProblemFileError(f"{path}: sparse energy file lacks {', '.join(missing)}")
-    shape = tuple(int(v) for v in archive["Q_shape"])
+    stored_shape = archive["Q_shape"]
+    if stored_shape.shape != (2,) or stored_shape.dtype.kind not in "iu":
+        raise ProblemFileError(f"{path}: 'Q_shape' must hold two integers (rows, columns), got "
+                               f"{'shape ' + str(stored_shape.shape) if stored_shape.shape != (2,) else stored_shape.dtype}")
+    shape = tuple(int(v) for v in stored_shape)
     data, indices, indptr = archive["Q_data"], archive["Q_indices"], archive["Q_indptr"]
     if len(shape) != 2 or data.ndim != 1 or indices.shape != data.shape or indptr.shape != (shape[0] + 1,):
         raise ProblemFileError(f"{path}: inconsistent sparse Q arrays (shape {shape}, {data.shape[0]} entries)")
@@ -111,8 +117,10 @@ def _read_sparse_q(path, archive):
         Q.check_format(full_check=True)
     except ValueError as exc:
         raise ProblemFileError(f"{path}: malformed sparse Q ({exc})") from None
-    dropped = float(archive["dropped_mass"]) if "dropped_mass" in archive.files else 0.0
-    return Q, dropped
+    dropped = archive["dropped_mass"] if "dropped_mass" in archive.files else 0.0
+    if np.ndim(dropped) != 0 or np.asarray(dropped).dtype.kind not in "fiu":
+        raise ProblemFileError(f"{path}: 'dropped_mass' must be a number, got shape {np.shape(dropped)}")
+    return Q, float(dropped)
 
 
 def read_energy_npz(path) -> IsingProblem:
@@ -126,44 +134,52 @@ def read_energy_npz(path) -> IsingProblem:
     """
     try:
         archive = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
         raise ProblemFileError(f"{path}: not a readable .npz file ({exc})") from None
+    try:
+        with archive:
+            return _read_archive(path, archive)
+    except (zipfile.BadZipFile, zlib.error, EOFError) as exc:  # a truncated or corrupt member
+        detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise ProblemFileError(f"{path}: damaged .npz file ({detail})") from None
+
+
+def _read_archive(path, archive) -> IsingProblem:
     dropped = 0.0
-    with archive:
-        sparse = "Q" not in archive.files and "Q_data" in archive.files
-        if "Q" not in archive.files and not sparse:
-            raise ProblemFileError(f"{path}: energy file has no 'Q' array (keys: {', '.join(archive.files)})")
+    sparse = "Q" not in archive.files and "Q_data" in archive.files
+    if "Q" not in archive.files and not sparse:
+        raise ProblemFileError(f"{path}: energy file has no 'Q' array (keys: {', '.join(archive.files)})")
+    try:
+        if sparse:
+            Q, dropped = _read_sparse_q(path, archive)
+        else:
+            shape = _stored_shape(archive, "Q")
+            if len(shape) == 2:
+                # the loaded array, the problem's validated copy
+                require_memory(2 * 8.0 * shape[0] * shape[1], f"{path}: Q of {shape[0]} spins (dense float64)")
+            Q = archive["Q"]
+        h = archive["h"] if "h" in archive.files else None
+        offset = archive["offset"] if "offset" in archive.files else 0.0
+    except ValueError as exc:
+        if isinstance(exc, ProblemFileError) or type(exc).__name__ == "InsufficientMemory":
+            raise
+        raise ProblemFileError(f"{path}: {exc}") from None
+    meta: dict = {}
+    if "meta" in archive.files:
+        text = str(archive["meta"])
         try:
-            if sparse:
-                Q, dropped = _read_sparse_q(path, archive)
-            else:
-                shape = _stored_shape(archive, "Q")
-                if len(shape) == 2:
-                    # the loaded array, the problem's validated copy
-                    require_memory(2 * 8.0 * shape[0] * shape[1], f"{path}: Q of {shape[0]} spins (dense float64)")
-                Q = archive["Q"]
-            h = archive["h"] if "h" in archive.files else None
-            offset = archive["offset"] if "offset" in archive.files else 0.0
-        except ValueError as exc:
-            if isinstance(exc, ProblemFileError) or type(exc).__name__ == "InsufficientMemory":
-                raise
-            raise ProblemFileError(f"{path}: {exc}") from None
-        meta: dict = {}
-        if "meta" in archive.files:
-            text = str(archive["meta"])
-            try:
-                loaded = json.loads(text)
-                meta.update(loaded if isinstance(loaded, dict) else {"meta": loaded})
-            except json.JSONDecodeError:
-                meta["meta"] = text
-        for key in archive.files:
-            if key in ENERGY_NPZ_KEYS or key in SPARSE_Q_KEYS or key == "meta":
-                continue
-            if _stored_shape(archive, key) != ():
-                continue
-            value = archive[key]
-            if value.dtype.kind in "fiubU":
-                meta[key] = value.item()
+            loaded = json.loads(text)
+            meta.update(loaded if isinstance(loaded, dict) else {"meta": loaded})
+        except json.JSONDecodeError:
+            meta["meta"] = text
+    for key in archive.files:
+        if key in ENERGY_NPZ_KEYS or key in SPARSE_Q_KEYS or key == "meta":
+            continue
+        if _stored_shape(archive, key) != ():
+            continue
+        value = archive[key]
+        if value.dtype.kind in "fiubU":
+            meta[key] = value.item()
     if np.ndim(offset) != 0 or (np.asarray(offset).dtype.kind not in "fiu"):
         raise ProblemFileError(f"{path}: 'offset' must be a number, got shape {np.shape(offset)}")
     meta.update({"source": os.fspath(path), "format": "energy-npz"})

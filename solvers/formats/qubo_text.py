@@ -85,13 +85,16 @@ def data_lines(path) -> list[tuple[int, list[str]]]:
 
 
 def parse_ints(path, number, tokens, count, what) -> list[int]:
-    """The ``count`` integers of a header line, or one error naming ``what`` was expected there."""
+    """The ``count`` integers ≥ 0 of a header line (counts all), or one error naming ``what`` was expected there."""
     if len(tokens) != count:
         raise ProblemFileError(f"{path}:{number}: expected {what}, got {' '.join(tokens)!r}")
     try:
-        return [int(t) for t in tokens]
+        values = [int(t) for t in tokens]
     except ValueError:
         raise ProblemFileError(f"{path}:{number}: expected {what}, got {' '.join(tokens)!r}") from None
+    if any(v < 0 for v in values):
+        raise ProblemFileError(f"{path}:{number}: expected {what}, got a negative count in {' '.join(tokens)!r}")
+    return values
 
 
 def matrix_from_entries(path, n, entries, *, first_line) -> np.ndarray:
