@@ -1,7 +1,7 @@
 """Stress: kill a campaign with SIGKILL twice, resume it, and look for duplicate runs (issue 23).
 
-Each trial, in a fresh folder with a cold numba cache (``NUMBA_CACHE_DIR`` of its own) and with
-``--busy`` busy loops keeping the cores busy:
+Each trial, in a fresh folder with a cold numba cache (``NUMBA_CACHE_DIR`` of its own; with
+``--cache shared`` the first trial's only) and with ``--busy`` busy loops keeping the cores busy:
 
 1. ``timeout -s KILL K python -m qubo_bench run [--campaign C] --db S --quiet``, ``--kills`` times
    (``timeout`` kills the whole process group: the runner and its workers);
@@ -52,6 +52,8 @@ def inspect(path: str) -> dict:
         return {"runs": 0, "natural_key_duplicates": 0, "label_duplicates": 0, "labels_with_several_keys": 0}
     conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     try:
+        if not conn.execute("SELECT 1 FROM sqlite_master WHERE name = 'runs'").fetchone():  # killed while creating
+            return {"runs": 0, "natural_key_duplicates": 0, "label_duplicates": 0, "labels_with_several_keys": 0}
         def count(sql):
             return int(conn.execute(sql).fetchone()[0] or 0)
 
@@ -75,7 +77,8 @@ def inspect(path: str) -> dict:
 def trial(number: int, args, root: str) -> dict:
     folder = os.path.join(root, f"trial-{number:02d}")
     os.makedirs(folder)
-    env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(folder, "numba-cache"),
+    cache = os.path.join(folder if args.cache == "cold" else root, "numba-cache")
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache,
                PYTHONPATH=os.pathsep.join(p for p in (REPO, os.environ.get("PYTHONPATH")) if p))
     db = os.path.join(folder, "store.sqlite")
     argv = [sys.executable, "-m", "qubo_bench", "run", "--db", db, "--quiet"]
@@ -108,6 +111,9 @@ def main(argv=None) -> int:
                         help="kill the resume too after this many seconds (default: let it finish)")
     parser.add_argument("--campaign", default=None, help="shipped campaign name (default: the default campaign)")
     parser.add_argument("--busy", type=int, default=2, help="busy loops kept running beside each trial (default 2)")
+    parser.add_argument("--cache", choices=("cold", "shared"), default="cold",
+                        help="cold: a new numba cache per trial; shared: one cache for all trials, cold for the "
+                        "first only (default cold)")
     parser.add_argument("--keep", action="store_true", help="keep the trial folders")
     args = parser.parse_args(argv)
     root = tempfile.mkdtemp(prefix="qubo-bench-stress-")

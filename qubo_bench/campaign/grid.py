@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import itertools
 
+from qubo_bench.campaign.keys import canonical_json
+
 __all__ = ["expand_grid"]
 
 
@@ -23,6 +25,11 @@ def expand_grid(ctx, fixed: dict, grid: dict, table, index) -> list:
             raise ctx.error(f"grid values must be non-empty arrays, got {values!r}", table, index, f"grid.{key}")
         if key in fixed:
             raise ctx.error(f"{key!r} is in both params and grid", table, index, f"grid.{key}")
+        texts = [canonical_json(v) for v in values]
+        repeated = [v for v, t in zip(values, texts) if texts.count(t) > 1]
+        if repeated:
+            raise ctx.error(f"grid values list {repeated[0]!r} twice (a repeat would silently be merged)",
+                            table, index, f"grid.{key}")
     keys = sorted(grid)
     points = []
     for combination in itertools.product(*(grid[k] for k in keys)):

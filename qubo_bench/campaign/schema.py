@@ -95,6 +95,10 @@ def _check_table(ctx: ErrorContext, data: dict, allowed: dict, table, index) -> 
 def _int_list(ctx, values, table, index, key, bound=None) -> tuple:
     if not values or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in values):
         raise ctx.error(f"must be a non-empty array of non-negative integers, got {values!r}", table, index, key)
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise ctx.error(f"lists {repeated[0]} twice (each value gives one run; a repeat would silently be merged)",
+                        table, index, key)
     if bound is not None:
         too_big = [v for v in values if v >= bound]
         if too_big:
@@ -216,7 +220,13 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
         for key in ("max_n", "min_n"):
             if key in entry and entry[key] < 0:
                 raise ctx.error(f"must be non-negative, got {entry[key]}", table, index, key)
+        if "min_n" in entry and "max_n" in entry and entry["min_n"] > entry["max_n"]:
+            raise ctx.error(f"min_n = {entry['min_n']} is above max_n = {entry['max_n']}: every run of this entry "
+                            "would be skipped", table, index, "min_n")
         points = expand_grid(ctx, entry.get("params", {}), entry.get("grid", {}), table, index)
+        if "label" in entry and len(points) != 1:
+            raise ctx.error(f"one label cannot name the {len(points)} configurations of a grid (each is labelled by "
+                            "its parameters); drop label or split the entry", table, index, "label")
         for params in points:
             try:
                 solver = build_solver(kind, entry["name"], params)
