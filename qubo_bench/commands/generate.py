@@ -91,5 +91,21 @@ def run(args) -> int:
     instance = generate(args.family, seed=args.seed, **params)
     save_instance(instance, args.output)
     flipped = int(instance.truth_flipped.sum())
-    print(f"{args.output}: {args.family} seed {args.seed}, {instance.n_faces} faces, {flipped} flipped")
+    print(f"{args.output}: {args.family} seed {args.seed}, {instance.n_faces} faces, {flipped} flipped"
+          + _patch_count_note(instance))
     return 0
+
+
+def _patch_count_note(instance) -> str:
+    """``", N patches"``, and what was asked for when the family's patch knob gave fewer (``""`` without one)."""
+    from qubo_bench.patches import extract_patches
+
+    knob = next((k for k in ("patches", "pieces") if k in instance.meta.get("params", {})), None)
+    if knob is None:
+        return ""
+    asked = int(instance.meta["params"][knob])
+    got = extract_patches(instance).n_patches
+    if got >= asked:  # more: attached parts and polylines are patches of their own
+        return f", {got} patches"
+    resolution = "--faces" if instance.dim == 3 else "--segments"
+    return f", {got} patches (asked for {knob} = {asked}; at this resolution it gives {got}: raise {resolution} for more)"
