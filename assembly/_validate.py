@@ -47,14 +47,15 @@ def patch_count(n_patches) -> int:
 
 
 def positive_eps(eps) -> float:
-    """ε relative to the bounding-box diagonal: a float in (0, MAX_EPS_REL]."""
+    """ε relative to the bounding-box diagonal: a float in (0, MAX_EPS_REL] (the one check of ε)."""
     try:
         eps = float(eps)
     except (TypeError, ValueError, OverflowError):
         raise ValueError(f"eps must be a number, got {eps!r}") from None
-    if not np.isfinite(eps) or eps <= 0.0 or eps > MAX_EPS_REL:
-        raise ValueError(f"eps must be a number in (0, {MAX_EPS_REL:g}] (relative to the bounding-box diagonal), "
-                         f"got {eps!r}")
+    if not np.isfinite(eps) or eps <= 0.0:
+        raise ValueError(f"eps must be a finite number > 0 (relative to the bounding-box diagonal), got {eps!r}")
+    if eps > MAX_EPS_REL:
+        raise ValueError(f"eps must be at most {MAX_EPS_REL:g} (relative to the bounding-box diagonal), got {eps!r}")
     return eps
 
 

@@ -44,7 +44,7 @@ from assembly.constants import (
 )
 from assembly.quadrature_rules import gauss_legendre_table
 
-__all__ = ["EnergyMatrix", "CoincidentPairs", "boundary_matrix_3d", "boundary_matrix_2d", "absolute_eps",
+__all__ = ["EnergyMatrix", "CoincidentPairs", "boundary_matrix_3d", "boundary_matrix_2d", "absolute_eps", "check_eps",
            "memory_estimate"]
 
 
@@ -127,15 +127,23 @@ def point_count_thresholds(order: int, eta: float) -> np.ndarray:
     return rho_limit ** (order / np.arange(1, order + 1, dtype=np.float64))
 
 
+def check_eps(eps) -> float:
+    """ε relative to the bounding-box diagonal, checked: a float in (0, MAX_EPS_REL].
+
+    Raises
+    ------
+    ValueError
+        Not a number, not finite and positive, or above :data:`~assembly.constants.MAX_EPS_REL`.
+    """
+    return _validate.positive_eps(eps)
+
+
 def absolute_eps(vertices: np.ndarray, eps_rel: float) -> tuple[float, float]:
     """(ε in length units, bounding-box diagonal) for ε given relative to the diagonal."""
     diagonal = bounding_box_diagonal(vertices)
     if not diagonal > 0.0 or not math.isfinite(diagonal):
         raise ValueError("the geometry's bounding-box diagonal is zero or overflows, so a relative eps is undefined")
-    eps_abs = eps_rel * diagonal
-    if not math.isfinite(eps_abs):
-        raise ValueError(f"eps = {eps_rel!r} times the bounding-box diagonal {diagonal:.3g} overflows")
-    return eps_abs, diagonal
+    return _scaled_eps(eps_rel, diagonal), diagonal
 
 
 def normalized_vertices(vertices: np.ndarray) -> tuple[np.ndarray, float]:

@@ -33,6 +33,7 @@ import trimesh
 import assembly
 from qubo_bench.instance import Instance
 from qubo_bench.patches import extract_patches
+from timing import median_time
 
 COMPARISON_EPS = 1e-9
 QUADRATURE_DEGREES = (1, 2, 4, 6, 8, 10, 12, 16, 20, 30, 40)
@@ -85,16 +86,6 @@ def torus_bands(n_bands: int, segments_per_patch: int, gap: float = 0.0, seed: i
     meta = {"family": "torus-bands", "n_bands": n_bands, "segments_per_patch": 2 * s, "gap": gap, "seed": seed,
             "major": major, "minor": minor}
     return Instance(vertices, faces.astype(np.int64), truth_flipped=face_flip, meta=meta)
-
-
-def median_time(fn, repeats: int):
-    """(median seconds, last result) of ``repeats`` calls."""
-    times, result = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
 
 
 def offdiagonal_error(Q: np.ndarray, reference: np.ndarray) -> float:

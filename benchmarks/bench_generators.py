@@ -13,12 +13,11 @@ import argparse
 import math
 import os
 import platform
-import time
 
-import numpy as np
 
 from qubo_bench.generators import generate
 from qubo_bench.patches import extract_patches
+from timing import median_time
 
 
 def family_params(faces: int) -> list:
@@ -34,14 +33,10 @@ def family_params(faces: int) -> list:
     ]
 
 
-def median_time(family: str, params: dict, repeats: int) -> tuple:
+def generate_time(family: str, params: dict, repeats: int) -> tuple:
     """(median seconds of generate, faces, patches)."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        instance = generate(family, seed=0, **params)
-        times.append(time.perf_counter() - start)
-    return float(np.median(times)), instance.n_faces, extract_patches(instance).n_patches
+    seconds, instance = median_time(lambda: generate(family, seed=0, **params), repeats)
+    return seconds, instance.n_faces, extract_patches(instance).n_patches
 
 
 def main(argv=None) -> int:
@@ -58,7 +53,7 @@ def main(argv=None) -> int:
     measured = {}
     for target in targets:
         for family, params in family_params(target):
-            seconds, faces, patches = median_time(family, params, args.repeats)
+            seconds, faces, patches = generate_time(family, params, args.repeats)
             measured.setdefault(family, []).append((faces, seconds))
             print(f"{family:<15}{target:>10}{faces:>10}{patches:>9}{seconds:>10.3f}", flush=True)
     if len(targets) > 1:

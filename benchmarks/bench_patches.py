@@ -5,12 +5,12 @@ and half of the rest flipped, plus a soup of the same size.
 """
 
 import platform
-import time
 
 import numpy as np
 import trimesh
 
 from qubo_bench.patches import extract_patches
+from timing import median_time
 
 
 def corrupted_icosphere(level, seed=0):
@@ -23,13 +23,8 @@ def corrupted_icosphere(level, seed=0):
     return vertices, faces
 
 
-def median_time(vertices, faces, repeats=5):
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        extract_patches((vertices, faces))
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+def patches_time(vertices, faces, repeats=5):
+    return median_time(lambda: extract_patches((vertices, faces)), repeats)[0]
 
 
 def main():
@@ -38,7 +33,7 @@ def main():
     print(f"{'mesh':<28}{'faces':>9}{'median s':>11}")
     for level in (4, 5, 6):
         vertices, faces = corrupted_icosphere(level)
-        print(f"{'icosphere(%d), gaps+flips' % level:<28}{len(faces):>9}{median_time(vertices, faces):>11.3f}")
+        print(f"{'icosphere(%d), gaps+flips' % level:<28}{len(faces):>9}{patches_time(vertices, faces):>11.3f}")
         soup_vertices = vertices[faces].reshape(-1, 3)
         soup_faces = np.arange(len(soup_vertices)).reshape(-1, 3)
         print(f"{'soup':<28}{len(soup_faces):>9}{median_time(soup_vertices, soup_faces):>11.3f}")

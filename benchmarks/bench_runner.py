@@ -78,7 +78,7 @@ def _run(text: str, workers: int, db: str):
     from qubo_bench.campaign.executors import LocalExecutor
     from qubo_bench.campaign.runner import run_campaign
     from qubo_bench.campaign.schema import parse_campaign
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.store import ResultStore
 
     campaign = parse_campaign(text, path=campaign_name(text))
     with ResultStore(db) as store:

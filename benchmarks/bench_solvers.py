@@ -46,13 +46,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from qubo_bench.scoring import time_to_solution  # noqa: E402
-from qubo_bench.testing import random_problem  # noqa: E402
+from solvers.testing import random_problem  # noqa: E402
 from solvers.cpsat import CPSATSolver  # noqa: E402
 from solvers.exhaustive import ExhaustiveSolver  # noqa: E402
 from solvers.formats import problem_to_bqm, read_orlib  # noqa: E402
 from solvers.harness import run  # noqa: E402
 from solvers.neal import NealSolver  # noqa: E402
 from solvers.spectral import SpectralSolver  # noqa: E402
+from timing import median_time  # noqa: E402
 
 RESULTS: dict = {}
 
@@ -66,13 +67,8 @@ def header(title: str) -> None:
     print(f"\n== {title} ({load()})", flush=True)
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+def median_seconds(fn, repeats: int) -> float:
+    return median_time(fn, repeats)[0]
 
 
 def best_known(orlib: Path) -> dict:
@@ -98,7 +94,7 @@ def bench_exhaustive(args) -> None:
         exact_time = time.perf_counter() - start
         exact_energy = float(sampleset.record.energy.min())
         del sampleset
-        ours = median_time(lambda: solver.solve(problem, seed=0), repeats=5)
+        ours = median_seconds(lambda: solver.solve(problem, seed=0), repeats=5)
         energy = solver.solve(problem, seed=0).energy
         assert abs(energy - exact_energy) <= 1e-9 * max(1.0, abs(exact_energy)), (energy, exact_energy)
         rows.append({"n": n, "exact_solver_s": exact_time, "exhaustive_s": ours, "speedup": exact_time / ours})
@@ -223,8 +219,8 @@ def bench_overhead(args) -> None:
         cost, cost_median = min(costs), statistics.median(costs)
         bare, wrapped = [], []
         for _ in range(args.overhead_repeats):  # interleaved, so load changes hit both alike
-            bare.append(median_time(lambda: solver.solve(problem, seed=0), 1))
-            wrapped.append(median_time(lambda: run(solver, problem, seed=0), 1))
+            bare.append(median_seconds(lambda: solver.solve(problem, seed=0), 1))
+            wrapped.append(median_seconds(lambda: run(solver, problem, seed=0), 1))
         b, w = statistics.median(bare), statistics.median(wrapped)
         rows.append({"solver": solver.label, "bare_s": b, "harness_s": w, "harness_cost_s": cost,
                      "harness_cost_median_s": cost_median, "overhead": cost / b, "overhead_end_to_end": w / b - 1.0})
@@ -283,8 +279,8 @@ def bench_wrappers(args) -> None:
             run(solver, problem, seed=0, time_limit=args.wrapper_limit)
             raw, wrapped = [], []
             for repeat in range(args.wrapper_repeats):  # interleaved, so load changes hit both alike
-                raw.append(median_time(lambda: sampler.sample(model, seed=repeat, **kwargs), 1))
-                wrapped.append(median_time(lambda: run(solver, problem, seed=repeat, time_limit=args.wrapper_limit), 1))
+                raw.append(median_seconds(lambda: sampler.sample(model, seed=repeat, **kwargs), 1))
+                wrapped.append(median_seconds(lambda: run(solver, problem, seed=repeat, time_limit=args.wrapper_limit), 1))
             r, w = statistics.median(raw), statistics.median(wrapped)
             rows.append({"problem": title, "solver": label, "raw_s": r, "harness_s": w, "overhead": w / r - 1.0,
                          "raw_all": raw, "harness_all": wrapped, "load": load()})
@@ -432,8 +428,8 @@ def bench_files(args) -> None:
             cases = [("old writer (savez_compressed)", old_write, old), ("write_energy_npz", lambda: write_energy_npz(path, problem), path)]
             for label, write, target in cases:
                 repeats = args.old_file_repeats if target == old else args.file_repeats
-                w = median_time(write, repeats)
-                r = median_time(lambda: read_energy_npz(target), repeats)
+                w = median_seconds(write, repeats)
+                r = median_seconds(lambda: read_energy_npz(target), repeats)
                 size = target.stat().st_size
                 rows.append({"n": n, "writer": label, "write_s": w, "read_s": r, "bytes": size, "load": load()})
                 print(f"  {label:30s} write {w:7.2f} s  read {r:7.2f} s  {size / 1e6:8.1f} MB "
@@ -442,8 +438,8 @@ def bench_files(args) -> None:
             threshold = float(np.quantile(np.abs(problem.Q[:200]), 0.9))
             sparse = sparsify(problem, threshold)
             sparse_path = Path(directory) / f"s{n}.npz"
-            w = median_time(lambda: write_energy_npz(sparse_path, sparse), args.file_repeats)
-            r = median_time(lambda: read_energy_npz(sparse_path), args.file_repeats)
+            w = median_seconds(lambda: write_energy_npz(sparse_path, sparse), args.file_repeats)
+            r = median_seconds(lambda: read_energy_npz(sparse_path), args.file_repeats)
             size = sparse_path.stat().st_size
             rows.append({"n": n, "writer": "sparse (top 10 %)", "write_s": w, "read_s": r, "bytes": size,
                          "dropped_mass": sparse.dropped_mass, "load": load()})

@@ -23,6 +23,7 @@ import sys
 
 from qubo_bench.generators import generate
 from qubo_bench.patches import extract_patches
+from qubo_bench.sandbox.limits import hard_limit
 
 #: Seconds each solver gets at each target size: the same for every solver of a size.
 TIME_LIMITS = {100: 2.0, 1000: 5.0, 3000: 10.0, 10000: 20.0}
@@ -126,11 +127,6 @@ def _toml_value(value) -> str:
 
 def _inline(params: dict) -> str:
     return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in params.items()) + " }"
-
-
-def hard_limit(time_limit: float) -> float:
-    """Generous: twice the limit plus half a minute for loading, building the model and the JIT."""
-    return 2.0 * time_limit + 30.0
 
 
 def estimate(sizes: list, seeds: int, budget: float, workers: int, n_families: int, n_solvers: int) -> tuple:

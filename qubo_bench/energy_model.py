@@ -99,13 +99,9 @@ def check_assembly_options(method: str, eps, order) -> tuple:
     if method not in METHODS:
         raise InputError(f"unknown assembly method {method!r}; choose one of {', '.join(METHODS)}")
     try:
-        eps = float(eps)
-    except (TypeError, ValueError, OverflowError):
-        raise InputError(f"eps must be a number, got {eps!r}") from None
-    if not np.isfinite(eps) or eps <= 0.0:
-        raise InputError(f"eps must be a finite number > 0 (relative to the bounding-box diagonal), got {eps!r}")
-    if eps > MAX_EPS_REL:
-        raise InputError(f"eps must be at most {MAX_EPS_REL:g} (relative to the bounding-box diagonal), got {eps!r}")
+        eps = assembly.check_eps(eps)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
     return method, eps, _order(method, order)
 
 
@@ -196,7 +192,7 @@ def energy_file_arrays(model: EnergyModel) -> dict:
         "Lambda": model.Lambda,
         "face_patch": model.patches.face_patch,
         "patch_flip": model.patches.patch_flip,
-        "eps": np.float64(model.eps_abs),
+        "eps_abs": np.float64(model.eps_abs),
         "eps_rel": np.float64(model.eps_rel),
         "method": model.method,
         "meta": meta,

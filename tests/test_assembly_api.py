@@ -149,7 +149,7 @@ def test_cli_writes_every_format(tmp_path, capsys):
     assert cli_main(["assemble", str(source), "-o", str(out), "--eps", "2e-4"]) == 0
     problem = formats.read_energy_npz(out)
     with np.load(out, allow_pickle=False) as data:
-        assert {"Q", "h", "offset", "Lambda", "face_patch", "patch_flip", "eps", "eps_rel", "method", "meta"} <= set(data.files)
+        assert {"Q", "h", "offset", "Lambda", "face_patch", "patch_flip", "eps_abs", "eps_rel", "method", "meta"} <= set(data.files)
         assert str(data["method"]) == "boundary" and float(data["eps_rel"]) == 2e-4
         assert data["face_patch"].shape == (len(faces),) and data["patch_flip"].dtype == bool
         meta = json.loads(str(data["meta"]))

@@ -179,7 +179,7 @@ def test_absurd_eps_and_far_tol_are_refused():
     rng = np.random.default_rng(6)
     vertices, edges, edge_patch = triangle_soup(rng, 5)
     for eps in (1e300, 1e4, float("inf"), 0.0):
-        with pytest.raises(ValueError, match=r"eps must be a number in \(0, 1000\]"):
+        with pytest.raises(ValueError, match=r"eps must be (at most 1000|a finite number > 0)"):
             boundary_matrix_3d(vertices, edges, edge_patch, 5, eps=eps)
     for far_tol in (0.0, 1.0, "x"):
         with pytest.raises(ValueError, match="far_tol must be a number"):

@@ -7,7 +7,7 @@ import pytest
 
 from qubo_bench.energy_model import assemble_instance
 from qubo_bench.generators import generate
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers._bounds_kernel import mixing_sweeps
 from solvers.bounds import certified_min_eigenvalue, homogenized_matrix, lower_bound
 from solvers.exhaustive import ExhaustiveSolver
@@ -189,8 +189,8 @@ def test_lanczos_that_does_not_converge_falls_back_to_the_dense_eigensolver(monk
 
 def test_a_failed_bound_leaves_the_other_instances_theirs(tmp_path, monkeypatch):
     import solvers.bounds
-    from qubo_bench.campaign.bounds import compute_bounds
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.campaign.certify import compute_bounds
+    from qubo_bench.results.store import ResultStore
 
     class Prepared:
         def __init__(self, key, problem):

@@ -43,7 +43,7 @@ def test_good_campaign_expands_grids_and_seeds():
     labels = [s.label for s in campaign.solvers]
     assert labels == ["descent[restarts=1]", "descent[restarts=2]", "instant"]
     descent, _, instant = campaign.solvers
-    assert descent.seeds == (0, 1) and descent.time_limit == 2.0 and descent.hard_limit == 14.0
+    assert descent.seeds == (0, 1) and descent.time_limit == 2.0 and descent.hard_limit == 2 * 2.0 + 30  # sandbox.limits.hard_limit
     assert instant.seeds == (7,) and instant.hard_limit == 9.5
     # Run keys see every parameter, defaults included.
     assert instant.key_params == {"delay": 0.0} and descent.key_params == {"restarts": 1}

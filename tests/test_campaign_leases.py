@@ -16,7 +16,7 @@ from collections import Counter
 
 import pytest
 
-from qubo_bench.campaign.store import ResultStore
+from qubo_bench.results.store import ResultStore
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
 INSTANCES = 4

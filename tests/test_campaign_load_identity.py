@@ -2,7 +2,7 @@
 
 A representative subset of the default campaign (every built-in solver on 2D and 3D families,
 and an orienter) runs twice into two stores, the second time with both cores hogged by busy
-loops. Every column except the wall-clock ones (:data:`~qubo_bench.campaign.store_schema.WALL_CLOCK_COLUMNS`)
+loops. Every column except the wall-clock ones (:data:`~qubo_bench.results.sql_schema.WALL_CLOCK_COLUMNS`)
 must be identical: work budgets, not the clock, end every run.
 """
 
@@ -12,8 +12,8 @@ import sys
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
 from qubo_bench.campaign.schema import parse_campaign
-from qubo_bench.campaign.store import ResultStore
-from qubo_bench.campaign.store_schema import RUN_COLUMNS, WALL_CLOCK_COLUMNS, without_wall_clock
+from qubo_bench.results.store import ResultStore
+from qubo_bench.results.sql_schema import RUN_COLUMNS, WALL_CLOCK_COLUMNS, without_wall_clock
 
 
 def _cpsat_entry() -> str:

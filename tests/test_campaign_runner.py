@@ -8,12 +8,12 @@ import sqlite3
 import pytest
 
 from qubo_bench.campaign.executors import LocalExecutor
-from qubo_bench.campaign.export import EXPORT_COLUMNS, export_results
+from qubo_bench.results.export import EXPORT_COLUMNS, export_results
 from qubo_bench.campaign.prepared import random_ising_problem
 from qubo_bench.campaign.runner import run_campaign
-from qubo_bench.campaign.sandbox import Sandbox
+from qubo_bench.sandbox.process import Sandbox
 from qubo_bench.campaign.schema import parse_campaign
-from qubo_bench.campaign.store import ResultStore, decode_spins
+from qubo_bench.results.store import ResultStore, decode_spins
 
 CAMPAIGN = """
 [campaign]
@@ -104,7 +104,7 @@ def test_setup_limit_bounds_start_up_and_warm_up():
             "params": {"seconds": 30.0}, "seed": 0, "time_limit": 1.0, "hard_limit": 1.0, "warmup": True}
     sandbox = Sandbox(setup_limit=3.0)
     try:
-        result = sandbox.run(task, {"instance_key": "k", "problem": problem, "instance": None, "patches": None})
+        result = sandbox.execute(task, {"instance_key": "k", "problem": problem, "instance": None, "patches": None})
     finally:
         sandbox.close()
     assert result["status"] == "timeout" and "warm-up exceeded the setup limit 3 s" in result["message"]

@@ -7,8 +7,8 @@ import sqlite3
 
 import numpy as np
 
-from qubo_bench.campaign.store import ResultStore
-from qubo_bench.campaign.tasks import result_columns
+from qubo_bench.results.store import ResultStore
+from qubo_bench.sandbox.tasks import result_columns
 from solvers.result import Result
 
 

@@ -8,16 +8,17 @@ import pytest
 
 from qubo_bench.scoring.certificates import apply_bounds, certificate_rows, certified_gap, largest_certified
 from qubo_bench.cli import main
-from qubo_bench.campaign.bounds import attach_bounds, compute_bounds, stored_bounds
+from qubo_bench.campaign.certify import compute_bounds
+from qubo_bench.results.bounds_table import attach_bounds, stored_bounds
 from qubo_bench.campaign.prepared import prepare_instance
 from qubo_bench.campaign.schema import parse_campaign
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
-from qubo_bench.campaign.store import ResultStore
+from qubo_bench.results.store import ResultStore
 from qubo_bench.energy_model import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.scoring import Reference, score_runs
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers import formats
 from solvers.problem import IsingProblem
 
@@ -162,7 +163,7 @@ def test_bound_command_bad_input_is_one_line(tmp_path, capsys, args, message):
 
 
 def test_reading_bounds_changes_nothing(tmp_path):
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.store import ResultStore
 
     db = tmp_path / "plain.sqlite"
     ResultStore(db).close()

@@ -11,8 +11,8 @@ import sqlite3
 
 import pytest
 
-from qubo_bench.campaign.store import ResultStore
-from qubo_bench.campaign.store_schema import SCHEMA_VERSION
+from qubo_bench.results.store import ResultStore
+from qubo_bench.results.sql_schema import SCHEMA_VERSION
 from qubo_bench.cli import main
 
 TINY = """

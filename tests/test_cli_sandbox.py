@@ -3,7 +3,7 @@
 import pytest
 
 from qubo_bench.campaign.prepared import random_ising_problem
-from qubo_bench.campaign.sandbox import run_sandboxed
+from qubo_bench.sandbox.one_off import solve_in_sandbox
 from qubo_bench.cli import main
 from solvers import formats
 
@@ -42,9 +42,9 @@ def test_solve_still_prints_the_result(problem_file, capsys):
     assert "status      ok" in out and "optimal     proven" in out
 
 
-def test_run_sandboxed_returns_the_harness_result():
+def test_solve_in_sandbox_returns_the_harness_result():
     problem = random_ising_problem(6, seed=2)
-    outcome = run_sandboxed(problem, "exhaustive", {}, seed=0, time_limit=30.0, hard_limit=60.0)
+    outcome = solve_in_sandbox(problem, "exhaustive", {}, seed=0, time_limit=30.0, hard_limit=60.0)
     result = outcome["result"]
     assert outcome["status"] == "ok" and result.proven_optimal
     assert result.energy == problem.energy(result.spins)

@@ -1,8 +1,8 @@
-"""Every built-in solver passes the conformance kit (qubo_bench.testing)."""
+"""Every built-in solver passes the conformance kit (solvers.testing)."""
 
 import pytest
 
-from qubo_bench.testing import CHECKS, check_agrees_with_exhaustive, parametrize_with_checks
+from solvers.testing import CHECKS, check_agrees_with_exhaustive, parametrize_with_checks
 from solvers.cpsat import CPSATSolver
 from solvers.dimod_solver import DimodSolver
 from solvers.steepest_descent import SteepestDescentSolver
@@ -50,7 +50,7 @@ class _BelowOptimum(SpectralSolver):
 
 
 def test_kit_catches_a_broken_solver():
-    from qubo_bench.testing import check_energy_matches_recomputed
+    from solvers.testing import check_energy_matches_recomputed
 
     with pytest.raises(AssertionError, match="reported energy"):
         check_energy_matches_recomputed(_BelowOptimum())

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.sparse
 
-from qubo_bench.testing import random_problem
+from solvers.testing import random_problem
 from solvers import formats
 from solvers.formats import energy_npz
 from solvers.memory import InsufficientMemory
@@ -97,15 +97,23 @@ def test_energy_npz_round_trip_with_extras(tmp_path):
     problem = random_problem(5, seed=7, offset=3.0)
     path = tmp_path / "e.npz"
     formats.write_energy_npz(path, problem, Lambda=np.eye(5), face_patch=np.arange(8) % 5,
-                             patch_flip=np.zeros(8, bool), eps=np.float64(1e-3), eps_rel=1e-4,
+                             patch_flip=np.zeros(8, bool), eps_abs=np.float64(1e-3), eps_rel=1e-4,
                              method="boundary", meta={"family": "gaps3d", "seed": 1})
     read = formats.read_energy_npz(path)
     assert np.array_equal(read.Q, problem.Q) and np.array_equal(read.h, problem.h) and read.offset == 3.0
-    assert read.meta["family"] == "gaps3d" and read.meta["method"] == "boundary" and read.meta["eps"] == 1e-3
+    assert read.meta["family"] == "gaps3d" and read.meta["method"] == "boundary" and read.meta["eps_abs"] == 1e-3
     with np.load(path) as archive:
         assert np.array_equal(archive["Lambda"], np.eye(5)) and archive["face_patch"].shape == (8,)
     with pytest.raises(ValueError, match="may not be named"):
         formats.write_energy_npz(path, problem, Q=np.eye(5))
+
+
+def test_an_older_energy_file_reads_its_absolute_eps_as_eps_abs(tmp_path):
+    problem = random_problem(3, seed=1)
+    path = tmp_path / "old.npz"
+    formats.write_energy_npz(path, problem, eps=np.float64(2e-3), eps_rel=1e-3)  # the key before 0.2
+    meta = formats.read_energy_npz(path).meta
+    assert meta["eps_abs"] == 2e-3 and meta["eps_rel"] == 1e-3 and "eps" not in meta
 
 
 @pytest.mark.parametrize("text,message", [

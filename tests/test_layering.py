@@ -1,8 +1,11 @@
 """The package layering of docs/architecture.md, read from the source (the AST of every module).
 
-assembly and solvers are the numerical core and import nothing above them; the report reads a
-results store and runs nothing (no campaign runner, no solver, not the paper's reproduction);
-no module imports itself through a chain of others.
+assembly and solvers are the numerical core and import nothing above them. Inside ``qubo_bench``
+the modules sit on floors, one ordered list (:data:`FLOORS`), and every import points down or
+stays on its floor: errors → instance → patches → energy_model → scoring → results → orienters →
+sandbox → campaign → report → reproduce → commands. The report reads a results store and runs
+nothing (no campaign runner, no solver, not the paper's reproduction); no module imports itself
+through a chain of others.
 """
 
 from __future__ import annotations
@@ -87,6 +90,70 @@ def _violations(source_prefix: str, forbidden) -> list:
 def test_the_walk_sees_the_packages():
     assert {"solvers.base", "assembly.boundary", "qubo_bench.report.build", "qubo_bench.cli"} <= set(MODULES)
     assert "solvers.problem" in GRAPH["solvers.base"]  # the graph has edges
+
+
+#: The floors of ``qubo_bench``, lowest first: (floor, module prefixes). A module is on the floor of
+#: its longest matching prefix; the package ``qubo_bench`` itself is on the lowest.
+FLOORS = [
+    ("errors", ["qubo_bench", "qubo_bench.errors", "qubo_bench.values", "qubo_bench.extras", "qubo_bench.paths",
+                "qubo_bench.orienter_names"]),
+    ("instance", ["qubo_bench.instance", "qubo_bench.mesh_measures", "qubo_bench.mesh_formats",
+                  "qubo_bench.geometry_io", "qubo_bench.real_meshes"]),
+    ("patches", ["qubo_bench.patches", "qubo_bench.orientation", "qubo_bench.generators"]),
+    ("energy_model", ["qubo_bench.energy_model", "qubo_bench.sign_aware", "qubo_bench.problem_files"]),
+    ("scoring", ["qubo_bench.scoring"]),
+    ("results", ["qubo_bench.results"]),
+    ("orienters", ["qubo_bench.orienters"]),
+    ("sandbox", ["qubo_bench.sandbox"]),
+    ("campaign", ["qubo_bench.campaign"]),
+    ("report", ["qubo_bench.report"]),
+    ("reproduce", ["qubo_bench.reproduce"]),
+    ("commands", ["qubo_bench.commands", "qubo_bench.cli", "qubo_bench.__main__"]),
+]
+
+
+def floor_of(module: str) -> int | None:
+    """Index in :data:`FLOORS` of the module's longest matching prefix (None: not in qubo_bench)."""
+    best, length = None, -1
+    for index, (_, prefixes) in enumerate(FLOORS):
+        for prefix in prefixes:
+            if (module == prefix or module.startswith(prefix + ".")) and len(prefix) > length:
+                best, length = index, len(prefix)
+    return best
+
+
+def _upward_imports(graph) -> list:
+    bad = []
+    for module, targets in graph.items():
+        here = floor_of(module)
+        for target, line in targets.items():
+            there = floor_of(target)
+            if here is not None and there is not None and there > here:
+                where = os.path.relpath(MODULES[module], ROOT).replace(os.sep, "/") if module in MODULES else module
+                bad.append(f"{where}:{line} imports {target} "
+                           f"(floor {FLOORS[here][0]} imports floor {FLOORS[there][0]})")
+    return sorted(bad)
+
+
+def test_every_module_of_qubo_bench_has_a_floor():
+    assert [m for m in MODULES if m.startswith("qubo_bench") and floor_of(m) is None] == []
+    assert [name for name, _ in FLOORS] == ["errors", "instance", "patches", "energy_model", "scoring", "results",
+                                            "orienters", "sandbox", "campaign", "report", "reproduce", "commands"]
+
+
+def test_every_import_points_down():
+    assert _upward_imports(GRAPH) == []
+
+
+def test_an_upward_import_is_found():
+    graph = {"qubo_bench.scoring.metrics": {"qubo_bench.campaign.runner": 3}, "qubo_bench.report.build": {
+        "qubo_bench.results.scored": 5}}
+    assert _upward_imports(graph) == [
+        "qubo_bench/scoring/metrics.py:3 imports qubo_bench.campaign.runner (floor scoring imports floor campaign)"]
+
+
+def test_scoring_imports_nothing_from_campaign_or_results():
+    assert _violations("qubo_bench.scoring", ("qubo_bench.campaign", "qubo_bench.results")) == []
 
 
 def test_solvers_import_nothing_from_assembly_or_qubo_bench():

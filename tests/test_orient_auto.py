@@ -8,7 +8,8 @@ from qubo_bench.generators import generate
 from qubo_bench.instance import Instance
 from qubo_bench.orienters import energy_orienters as energy_module
 from qubo_bench.orienters import get_orienter, ray_visibility
-from qubo_bench.orienters.solve_plan import CPSAT_MAX_N, EXHAUSTIVE_MAX_N, plan_solver, solve
+from qubo_bench.orienters.solve_plan import CPSAT_MAX_N, EXHAUSTIVE_MAX_N, plan_solver
+from qubo_bench.orienters.solve_stages import solve
 from qubo_bench.scoring import face_measures, orientation_accuracy
 from solvers.memory import InsufficientMemory
 from solvers.problem import IsingProblem
@@ -56,7 +57,7 @@ def test_auto_solve_is_exact_where_it_says_so():
 
 
 def test_heuristic_states_its_quality(monkeypatch):
-    from qubo_bench.orienters import solve_plan
+    from qubo_bench.orienters import solve_stages
 
     problem = random_problem(80)
     # the real bound: a random dense problem is not tight, so a gap is stated (bound below the energy)
@@ -66,11 +67,11 @@ def test_heuristic_states_its_quality(monkeypatch):
     bound = float(outcome.quality.rsplit("lower bound ", 1)[1].rstrip(")"))
     assert bound < outcome.energy == pytest.approx(problem.energy(outcome.spins))
     # without a bound it says what it knows
-    monkeypatch.setattr(solve_plan, "certified_lower_bound", lambda p, spins=None: None)
+    monkeypatch.setattr(solve_stages, "certified_lower_bound", lambda p, spins=None: None)
     outcome = solve(problem, plan_solver(80), seed=0)
     assert outcome.quality.startswith("not proven: best energy of 16 restarts, reached by ")
     # a bound that meets the energy certifies it
-    monkeypatch.setattr(solve_plan, "certified_lower_bound", lambda p, spins=None: outcome.energy)
+    monkeypatch.setattr(solve_stages, "certified_lower_bound", lambda p, spins=None: outcome.energy)
     certified = solve(problem, plan_solver(80), seed=0)
     assert certified.proven_optimal and certified.quality.startswith("certified optimal by the lower bound")
 
@@ -168,16 +169,16 @@ def test_auto_orienter_is_the_default_and_accurate():
     assert result.info["solver_reason"]
 
 
-def test_orient_command_energy_names_match_the_registry():
-    from qubo_bench.commands import orient as orient_command
-    from qubo_bench.orienters.energy_orienters import ENERGIES
+def test_orienter_names_match_the_registry():
+    from qubo_bench.orienter_names import BASELINE_ORIENTERS, DEFAULT_ENERGY, DEFAULT_ORIENTER, ENERGY_ORIENTERS
+    from qubo_bench.orienters import ORIENTERS
 
-    assert orient_command.ENERGIES == ENERGIES
-    assert orient_command.DEFAULT_ENERGY in ENERGIES
+    assert set(ENERGY_ORIENTERS) | set(BASELINE_ORIENTERS) | {DEFAULT_ORIENTER} == set(ORIENTERS)
+    assert DEFAULT_ENERGY in ENERGY_ORIENTERS
 
 
 def test_campaign_table_compares_the_default_with_the_best_baseline():
-    from qubo_bench.orienters.campaign_table import case_table
+    from qubo_bench.report.orient_cases import case_table
 
     def row(orienter, score, seed, family="gaps3d", case="pyvista/ant", K=50, status="ok"):
         return {"family": family, "case": case, "K": K, "seed": seed, "orienter": orienter, "status": status,
@@ -197,15 +198,16 @@ def test_campaign_table_compares_the_default_with_the_best_baseline():
 
 
 def test_a_plugin_solver_that_dies_cannot_take_orient_with_it():
-    """Plugins solve in a sandboxed worker (run_sandboxed): a process exit is a failed stage."""
-    from qubo_bench.campaign.sandbox import run_sandboxed
-    from qubo_bench.orienters.solve_plan import SolvePlan, run_solver_call
+    """Plugins solve in a sandboxed worker (solve_in_sandbox): a process exit is a failed stage."""
+    from qubo_bench.sandbox.one_off import solve_in_sandbox
+    from qubo_bench.orienters.solve_plan import SolvePlan
+    from qubo_bench.orienters.solve_stages import run_solver_call
 
     problem = random_problem(6)
     result = run_solver_call("tests.campaign_solvers:DyingSolver", {}, problem, time_limit=5.0, seed=0,
-                             sandbox=run_sandboxed)
+                             sandbox=solve_in_sandbox)
     assert result.status in ("error", "timeout") and len(result.spins) == 0
     plan = SolvePlan([("tests.campaign_solvers:DyingSolver", {}, 5.0), ("exhaustive", {}, None)], "test")
-    outcome = solve(problem, plan, seed=0, sandbox=run_sandboxed)  # the next stage still solves it
+    outcome = solve(problem, plan, seed=0, sandbox=solve_in_sandbox)  # the next stage still solves it
     assert outcome.solver == "exhaustive" and outcome.proven_optimal
     assert outcome.stage_results[0]["status"] in ("error", "timeout")

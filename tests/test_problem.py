@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import scipy.sparse
 
-from qubo_bench.testing import random_problem
+from solvers.testing import random_problem
 from solvers.problem import IsingProblem, sparsify
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from qubo_bench import scoring
-from qubo_bench.campaign.environment import environment_info
-from qubo_bench.campaign.store import ResultStore
+from qubo_bench.sandbox.environment import environment_info
+from qubo_bench.results.store import ResultStore
 from qubo_bench.cli import main
 from qubo_bench.report import curves
 from qubo_bench.report.build import CURVE_FUNCTIONS, build_report, load_results

@@ -9,7 +9,7 @@ import pytest
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
 from qubo_bench.campaign.schema import parse_campaign
-from qubo_bench.campaign.store import ResultStore
+from qubo_bench.results.store import ResultStore
 from qubo_bench.report import tables
 from qubo_bench.report.build import build_report, load_results
 from qubo_bench.report.report_gallery import _candidates, _row

@@ -6,8 +6,8 @@ import os
 
 import pytest
 
-from qubo_bench.campaign.environment import environment_info
-from qubo_bench.campaign.store import ResultStore
+from qubo_bench.sandbox.environment import environment_info
+from qubo_bench.results.store import ResultStore
 from qubo_bench.report import scale
 from qubo_bench.report.build import build_report, load_results
 

@@ -7,7 +7,7 @@ import pytest
 
 from qubo_bench.energy_model import assemble_instance
 from qubo_bench.generators import generate
-from qubo_bench.testing import random_problem
+from solvers.testing import random_problem
 from solvers.harness import recompute_tolerance
 from solvers.problem import IsingProblem
 from solvers.roof_duality import condition_last_spin, roof_duality

@@ -143,10 +143,8 @@ def test_the_orienter_comparison_is_a_shipped_campaign():
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-#: Names a module exports from another on purpose: the conformance kit's former home and names, and names
-#: that belong to the module's own API (the exception it raises, the weights it scores with).
+#: Names a module exports from another on purpose: names that belong to the module's own API (the exception it raises, the weights it scores with).
 DELIBERATE_REEXPORTS = {
-    "qubo_bench/testing.py": {"brute_force", "check_solver"},
     "solvers/base.py": {"ParameterError"},
     "qubo_bench/values.py": {"json_safe"},
     "qubo_bench/geometry_io.py": {"CannotRewrite"},
@@ -173,5 +171,7 @@ def test_each_public_name_has_one_home():
                 found[os.path.relpath(path, ROOT).replace(os.sep, "/")] = exported & imported
     assert found == DELIBERATE_REEXPORTS
     for old in ("qubo_bench/campaign/definition.py", "qubo_bench/campaign/instances.py", "qubo_bench/mesh_rewrite.py",
-                "qubo_bench/problems.py"):
+                "qubo_bench/problems.py", "qubo_bench/testing.py", "qubo_bench/orienters/campaign_table.py",
+                "qubo_bench/campaign/store.py", "qubo_bench/campaign/sandbox.py", "qubo_bench/campaign/bounds.py",
+                "qubo_bench/scoring/from_store.py"):
         assert not os.path.exists(os.path.join(ROOT, old))

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from qubo_bench.cli import main
-from qubo_bench.commands.solve import parse_params
+from qubo_bench.commands._options import parse_params
 from qubo_bench.errors import InputError
 from qubo_bench.problem_files import load_problem
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers import formats
 
 

@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers.cpsat import CPSATSolver, binary_form, integer_scaling
 from solvers.problem import IsingProblem, sparsify
 

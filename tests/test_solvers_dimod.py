@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fake_clock import SteppingClock
 
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers.dimod_solver import DimodSolver
 from solvers.exhaustive import ExhaustiveSolver
 from solvers.solver_sampler import SolverSampler, as_sampler

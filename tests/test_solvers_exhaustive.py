@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import solvers.exhaustive as exhaustive_module
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers.base import Deadline, SolverSkipped
 from solvers.exhaustive import ExhaustiveSolver
 from solvers.formats import problem_to_bqm

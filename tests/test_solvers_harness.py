@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from qubo_bench.testing import random_problem
+from solvers.testing import random_problem
 from solvers.base import ParameterError, Solver, SolverOutput, SolverSkipped
 from solvers.harness import run
 from solvers.result import Result

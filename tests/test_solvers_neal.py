@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from fake_clock import SteppingClock
 
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers.base import Deadline
 from solvers.neal import NealSolver, default_num_sweeps
 from solvers.problem import sparsify

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from qubo_bench.testing import brute_force, parametrize_with_checks, random_problem
+from solvers.testing import enumerate_minimum as brute_force, parametrize_with_checks, random_problem
 from solvers._rank2_kernel import best_cut, coordinate_sweeps, one_flip_descent, relaxed_energy
 from solvers.bounds import homogenized_matrix
 from solvers.harness import run

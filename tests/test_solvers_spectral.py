@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers.problem import IsingProblem
 from solvers.spectral import SpectralSolver, greedy_descent
 
@@ -110,7 +110,7 @@ def test_lanczos_finds_the_dense_eigenpairs(linear):
 
 
 def test_sparse_problem_is_solved_and_never_below_the_minimum():
-    from qubo_bench.testing import brute_force
+    from solvers.testing import enumerate_minimum as brute_force
     from solvers.problem import sparsify
 
     problem = sparsify(random_problem(11, seed=14), 0.5)

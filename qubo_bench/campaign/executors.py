@@ -1,7 +1,7 @@
 """Executors: where the runs of a campaign happen.
 
 Both executors take the same tasks and yield ``(task, result)`` pairs as runs finish, in any
-order; the caller stores them. Each run happens inside a :class:`~qubo_bench.campaign.sandbox.Sandbox`
+order; the caller stores them. Each run happens inside a :class:`~qubo_bench.sandbox.process.Sandbox`
 (a worker process with the hard wall-clock limit), so a run behaves the same on either executor.
 
 - :class:`LocalExecutor` (the default): ``workers`` sandboxes on this machine, one thread each
@@ -16,7 +16,8 @@ import os
 import queue
 import threading
 
-from qubo_bench.campaign.sandbox import DEFAULT_SETUP_LIMIT, Sandbox
+from qubo_bench.sandbox.limits import DEFAULT_SETUP_LIMIT
+from qubo_bench.sandbox.process import Sandbox
 from qubo_bench.errors import InputError
 
 __all__ = ["LocalExecutor", "DaskExecutor", "run_in_thread_sandbox", "available_cpus"]
@@ -82,7 +83,7 @@ class LocalExecutor:
                         break
                     if claim is not None and not claim(task):
                         continue
-                    finished.put((task, sandbox.run(task, payloads[task["instance_key"]])))
+                    finished.put((task, sandbox.execute(task, payloads[task["instance_key"]])))
             except BaseException as exc:  # a bug in the runner itself: hand it to the caller
                 finished.put((None, exc))
             finally:
@@ -120,7 +121,7 @@ def run_in_thread_sandbox(task: dict, payload: dict, setup_limit: float = DEFAUL
     sandbox = getattr(_thread_state, "sandbox", None)
     if sandbox is None:
         sandbox = _thread_state.sandbox = Sandbox(setup_limit=setup_limit)
-    return sandbox.run(task, payload)
+    return sandbox.execute(task, payload)
 
 
 class DaskExecutor:

@@ -8,7 +8,7 @@ does not take) give a reason instead of a run.
 
 from __future__ import annotations
 
-from qubo_bench.campaign.factory import build_solver
+from qubo_bench.sandbox.factory import build_component
 from qubo_bench.campaign.keys import run_key
 from qubo_bench.campaign.spec import Campaign
 
@@ -16,7 +16,7 @@ __all__ = ["plan_runs"]
 
 
 def _orienter_dims(spec) -> tuple | None:
-    return getattr(build_solver(spec.kind, spec.name, spec.params), "dims", None)
+    return getattr(build_component(spec.kind, spec.name, spec.params), "dims", None)
 
 
 def plan_runs(campaign: Campaign, prepared: list) -> list:

@@ -3,7 +3,7 @@
 :func:`run_campaign` prepares the instances (:mod:`~qubo_bench.campaign.prepared`), skips the runs
 already in the store (resume) and the runs excluded by skip rules (recorded as ``skipped`` with the
 reason, :mod:`~qubo_bench.campaign.plan`), hands the rest to an executor
-(:mod:`qubo_bench.campaign.executors`, each run in a :class:`~qubo_bench.campaign.sandbox.Sandbox`)
+(:mod:`qubo_bench.campaign.executors`, each run in a :class:`~qubo_bench.sandbox.process.Sandbox`)
 and stores every row as it arrives. The executor claims each run in the store (a lease) just before
 it starts it, so several runners on one store split the plan and none runs a run twice.
 """
@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass
 
 from qubo_bench.campaign.keys import canonical_json
-from qubo_bench.campaign.leases import LEASE_HEARTBEAT
+from qubo_bench.results.leases import LEASE_HEARTBEAT
 from qubo_bench.campaign.plan import plan_runs
 from qubo_bench.campaign.prepared import prepare_instance
 from qubo_bench.campaign.spec import Campaign
@@ -93,7 +93,7 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
         Where the bars go (default stderr).
     bounds_max_n : int, optional
         Also compute and store the certified lower bound of every instance with n up to this
-        (:func:`qubo_bench.campaign.bounds.compute_bounds`); None: no bounds.
+        (:func:`qubo_bench.campaign.certify.compute_bounds`); None: no bounds.
 
     Returns
     -------
@@ -172,7 +172,7 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
     outcome.already_done += not_claimed["done"]
     outcome.by_others = not_claimed["busy"]
     if bounds_max_n is not None:
-        from qubo_bench.campaign.bounds import compute_bounds
+        from qubo_bench.campaign.certify import compute_bounds
 
         compute_bounds(store.path, prepared, store.runs(), max_n=bounds_max_n)
     store.record_references(reference_optima_of(store, campaign.references))
@@ -184,6 +184,6 @@ def reference_optima_of(store, references=None) -> dict:
     """Reference optimum of every instance in ``store`` (:func:`qubo_bench.scoring.reference_optima`)."""
     from qubo_bench.scoring import reference_optima
 
-    from qubo_bench.campaign.bounds import attach_bounds
+    from qubo_bench.results.bounds_table import attach_bounds
 
     return reference_optima(store.runs(), attach_bounds(store.instances(), store.path), references)

@@ -191,7 +191,8 @@ def _parse_instances(ctx, entries, base_dir) -> list:
 
 
 def _parse_solvers(ctx, entries, table, defaults) -> list:
-    from qubo_bench.campaign.factory import build_solver
+    from qubo_bench.sandbox.factory import build_component
+    from qubo_bench.sandbox.limits import hard_limit as hard_limit_of
 
     kind = "solver" if table == "solvers" else "orienter"
     specs = []
@@ -203,7 +204,7 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
             raise ctx.error("missing required key 'name'", table, index)
         seeds = _seeds(ctx, entry, defaults["seeds"], table, index)
         time_limit = float(entry.get("time_limit", defaults["time_limit"]))
-        hard_limit = float(entry.get("hard_limit", defaults["hard_limit"] or 2.0 * time_limit + 10.0))
+        hard_limit = float(entry.get("hard_limit", defaults["hard_limit"] or hard_limit_of(time_limit)))
         if hard_limit < time_limit:
             raise ctx.error(f"hard_limit {hard_limit} is below time_limit {time_limit}", table, index, "hard_limit")
         families = tuple(entry["families"]) if "families" in entry else None
@@ -219,7 +220,7 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
         points = expand_grid(ctx, entry.get("params", {}), entry.get("grid", {}), table, index)
         for params in points:
             try:
-                solver = build_solver(kind, entry["name"], params)
+                solver = build_component(kind, entry["name"], params)
             except (InputError, ValueError, TypeError) as exc:
                 key = "params" if ("parameter" in str(exc) and params) else "name"
                 raise ctx.error(str(exc), table, index, key) from None

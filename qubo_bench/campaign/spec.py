@@ -114,7 +114,7 @@ class Campaign:
         The file it came from (``<default>`` for the embedded one).
     setup_limit : float or None
         Seconds a worker may take to start and warm a solver up (None: the sandbox default,
-        :data:`~qubo_bench.campaign.sandbox.DEFAULT_SETUP_LIMIT`).
+        :data:`~qubo_bench.sandbox.limits.DEFAULT_SETUP_LIMIT`).
     """
 
     name: str

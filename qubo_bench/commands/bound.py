@@ -35,7 +35,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from qubo_bench.scoring.certificates import certified_gap
-    from qubo_bench.commands.solve import parse_params
+    from qubo_bench.commands._options import parse_params
     from qubo_bench.problem_files import load_problem
     from solvers.bounds import DENSE_LIMIT, BoundFailed, lower_bound
 

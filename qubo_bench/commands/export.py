@@ -46,7 +46,7 @@ def _export_results(args) -> int:
     if fmt is None:
         suffix = os.path.splitext(args.output or "")[1].lower().lstrip(".")
         fmt = suffix if suffix in RESULT_FORMATS else "csv"
-    from qubo_bench.campaign.export import export_results
+    from qubo_bench.results.export import export_results
 
     export_results(args.db, fmt, args.output)
     return 0

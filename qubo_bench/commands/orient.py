@@ -7,13 +7,10 @@ import sys
 import time
 
 from qubo_bench.errors import InputError
+from qubo_bench.orienter_names import BASELINE_ORIENTERS, DEFAULT_ENERGY, DEFAULT_ORIENTER, ENERGY_ORIENTERS
 
 NAME = "orient"
 HELP = "orient the facets of a mesh or polyline (Dirichlet energy, sign-aware energy or a baseline) and write it"
-# Literal copies, so that `orient --help` imports no orienter (tests check them against the registry).
-ENERGIES = ("dirichlet", "dirichlet+rays", "dirichlet+winding")
-DEFAULT_ENERGY = "dirichlet+rays"
-BASELINES = ("trimesh", "igl", "rays")
 #: Inputs with at least this many faces print each stage as it starts (to stderr).
 LARGE_INPUT_FACES = 20000
 
@@ -21,9 +18,9 @@ LARGE_INPUT_FACES = 20000
 def add_arguments(parser) -> None:
     parser.add_argument("input", metavar="IN", help="mesh (OBJ, OFF, PLY, STL, ...), SVG/DXF polylines or instance .npz")
     parser.add_argument("-o", "--output", required=True, metavar="OUT", help="output file; the format follows its suffix")
-    parser.add_argument("--energy", choices=ENERGIES, default=None,
+    parser.add_argument("--energy", choices=ENERGY_ORIENTERS, default=None,
                         help=f"energy to minimize (default: {DEFAULT_ENERGY})")
-    parser.add_argument("--baseline", choices=BASELINES, default=None, help="use a baseline orienter instead of an energy")
+    parser.add_argument("--baseline", choices=BASELINE_ORIENTERS, default=None, help="use a baseline orienter instead of an energy")
     parser.add_argument("--solver", default="auto",
                         help="QUBO solver for the energy (default: auto: exhaustive up to 26 patches, CP-SAT for 1 s "
                         "up to 64, simulated-annealing restarts above)")
@@ -47,7 +44,7 @@ def add_arguments(parser) -> None:
 
 
 def _orienter(args):
-    from qubo_bench.commands.solve import parse_params
+    from qubo_bench.commands._options import parse_params, positive_seconds
     from qubo_bench.orienters import get_orienter
 
     if args.baseline is not None:
@@ -56,7 +53,8 @@ def _orienter(args):
         params = {"max_rays": args.max_rays} if args.baseline == "rays" and args.max_rays is not None else {}
         return get_orienter(args.baseline, **params)
     args.energy = args.energy or DEFAULT_ENERGY
-    params = {"solver": args.solver, "solver_params": parse_params(args.param), "time_limit": args.time_limit,
+    params = {"solver": args.solver, "solver_params": parse_params(args.param),
+              "time_limit": positive_seconds("--time-limit", args.time_limit),
               "connect": args.connect}
     if args.max_rays is not None:
         if args.energy != "dirichlet+rays":
@@ -74,7 +72,7 @@ def _orienter(args):
         if args.energy != "dirichlet+winding":
             raise InputError("--mu applies to --energy dirichlet+winding only")
         params["mu"] = args.mu
-    name = "auto" if args.energy == DEFAULT_ENERGY and args.solver == "auto" and args.connect else args.energy
+    name = DEFAULT_ORIENTER if args.energy == DEFAULT_ENERGY and args.solver == "auto" and args.connect else args.energy
     return get_orienter(name, **params)
 
 
@@ -160,10 +158,10 @@ def run(args) -> int:
         from qubo_bench.orienters.energy_orienters import orient_by_energy
 
         progress = (lambda text: say(f"... {text}")) if large else None
-        from qubo_bench.campaign.sandbox import run_sandboxed  # plugin solvers only: a hang or crash is a failed stage
+        from qubo_bench.sandbox.one_off import solve_in_sandbox  # plugin solvers only: a hang or crash is a failed stage
 
         oriented, info = orient_by_energy(work, energy=orienter.energy, seed=args.seed, progress=progress,
-                                          sandbox=run_sandboxed, **orienter.get_params())
+                                          sandbox=solve_in_sandbox, **orienter.get_params())
     else:
         if large:
             say(f"... {work.n_faces} faces: running {orienter.name}")

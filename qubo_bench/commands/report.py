@@ -23,7 +23,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.store import ResultStore
     from qubo_bench.errors import InputError
     from qubo_bench.paths import check_output
 

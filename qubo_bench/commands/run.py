@@ -49,11 +49,12 @@ def run(args) -> int:
     from qubo_bench.campaign.executors import DaskExecutor, LocalExecutor, available_cpus
     from qubo_bench.campaign.prepared import check_instance
     from qubo_bench.campaign.runner import run_campaign
-    from qubo_bench.campaign.sandbox import DEFAULT_SETUP_LIMIT
+    from qubo_bench.sandbox.limits import DEFAULT_SETUP_LIMIT
     from qubo_bench.campaign.schema import load_campaign
     from qubo_bench.campaign.shipped import shipped_campaign_path
-    from qubo_bench.campaign.store import ResultStore
-    from qubo_bench.campaign.store_schema import inspect_store
+    from qubo_bench.results.scored import read_scored
+    from qubo_bench.results.store import ResultStore
+    from qubo_bench.results.sql_schema import inspect_store
     from qubo_bench.errors import InputError
     from qubo_bench.paths import check_output
 
@@ -91,7 +92,7 @@ def run(args) -> int:
     with ResultStore(args.db) as store:
         outcome = run_campaign(campaign, store, executor, progress=not args.quiet, bounds_max_n=args.bounds)
         # This campaign's runs, under this campaign's labels.
-        read = scoring.read_scored(store, references=campaign.references, labels=outcome.run_keys)
+        read = read_scored(store, references=campaign.references, labels=outcome.run_keys)
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
     others = f", {outcome.by_others} being run by another runner on {args.db}" if outcome.by_others else ""
     line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import ast
 import json
 
+from qubo_bench.commands._options import parse_params, positive_seconds
 from qubo_bench.errors import InputError
 
 NAME = "solve"
@@ -24,7 +24,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--time-limit", type=float, default=None, metavar="T", help="seconds")
     parser.add_argument("--hard-limit", type=float, default=None, metavar="H",
                         help="wall-clock seconds after which the solver's process is killed "
-                        "(default 2T + 10 with --time-limit T, else none)")
+                        "(default 2T + 30 with --time-limit T, else none)")
     parser.add_argument("--setup-limit", type=float, default=None, metavar="S",
                         help="seconds the solver's process may take to start (default 300)")
     parser.add_argument("--seed", type=int, default=None, metavar="S", help="random seed in [0, 2**32)")
@@ -33,40 +33,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--method", default=None, help="geometry only: assembly method (default boundary)")
     parser.add_argument("--eps", type=float, default=None, help="geometry only: relative ε")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
-
-
-def parse_value(text: str):
-    """A parameter value from the command line: bool, None, int, float, tuple (a,b) or string."""
-    lowered = text.strip().lower()
-    if lowered in ("true", "yes"):
-        return True
-    if lowered in ("false", "no"):
-        return False
-    if lowered in ("none", "null"):
-        return None
-    if "," in text and not text.strip().startswith(("[", "(")):
-        return tuple(parse_value(part) for part in text.split(","))
-    try:
-        value = ast.literal_eval(text.strip())
-    except (ValueError, SyntaxError):
-        return text
-    if isinstance(value, list):
-        return tuple(value)
-    return value
-
-
-def parse_params(items) -> dict:
-    """``["k=v", ...]`` to a dict; a malformed item raises :class:`InputError`."""
-    params = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or not key.isidentifier():
-            raise InputError(f"malformed parameter {item!r}: expected NAME=VALUE, e.g. --param num_reads=100")
-        if key in params:
-            raise InputError(f"parameter {key!r} given twice")
-        params[key] = parse_value(value)
-    return params
 
 
 def _text(problem, result) -> str:
@@ -84,28 +50,22 @@ def _text(problem, result) -> str:
     return "\n".join(lines)
 
 
-def _limit(flag: str, value):
-    import math
-
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise InputError(f"{flag} must be a positive number of seconds, got {value!r}")
-    return value
-
-
 def run(args) -> int:
-    from qubo_bench.campaign.factory import build_solver
-    from qubo_bench.campaign.sandbox import DEFAULT_SETUP_LIMIT, run_sandboxed
+    from qubo_bench.sandbox.factory import build_component
+    from qubo_bench.sandbox.limits import DEFAULT_SETUP_LIMIT
+    from qubo_bench.sandbox.limits import hard_limit as hard_limit_of
+    from qubo_bench.sandbox.one_off import solve_in_sandbox
     from qubo_bench.problem_files import load_problem
 
     params = parse_params(args.param)
-    time_limit = _limit("--time-limit", args.time_limit)
-    hard_limit = _limit("--hard-limit", args.hard_limit)
-    setup_limit = _limit("--setup-limit", args.setup_limit) or DEFAULT_SETUP_LIMIT
+    time_limit = positive_seconds("--time-limit", args.time_limit)
+    hard_limit = positive_seconds("--hard-limit", args.hard_limit)
+    setup_limit = positive_seconds("--setup-limit", args.setup_limit) or DEFAULT_SETUP_LIMIT
     if hard_limit is None and time_limit is not None:
-        hard_limit = 2.0 * time_limit + 10.0
+        hard_limit = hard_limit_of(time_limit)
     if hard_limit is not None and time_limit is not None and hard_limit < time_limit:
         raise InputError(f"--hard-limit {hard_limit:g} is below --time-limit {time_limit:g}")
-    solver = build_solver("solver", args.solver, params)  # unknown names, bad parameters: fail here, at once
+    solver = build_component("solver", args.solver, params)  # unknown names, bad parameters: fail here, at once
     problem = load_problem(args.problem, index=args.index, method=args.method, eps=args.eps)
     skipped, reason = solver.skip(problem)
     if not skipped and time_limit is not None and hasattr(solver, "skip_time_limit"):
@@ -114,7 +74,7 @@ def run(args) -> int:
         raise InputError(f"solver {args.solver!r} cannot solve this problem: {reason}")
     # The solver runs in a worker process: a hang is killed at the hard limit, a crash cannot
     # take this process with it.
-    outcome = run_sandboxed(problem, args.solver, params, seed=args.seed, time_limit=time_limit,
+    outcome = solve_in_sandbox(problem, args.solver, params, seed=args.seed, time_limit=time_limit,
                             hard_limit=hard_limit, setup_limit=setup_limit)
     result = outcome.get("result")
     if result is None:

@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from qubo_bench.errors import InputError
+from qubo_bench.orienter_names import ENERGY_ORIENTERS
 from qubo_bench.orienters.base import Orienter
 from qubo_bench.orienters.ray_visibility import RAY_BUDGET
 from qubo_bench.sign_aware import (
@@ -18,9 +19,8 @@ from qubo_bench.sign_aware import (
 )
 
 __all__ = ["orient_by_energy", "connect_coincident", "energy_bytes", "MAX_ENERGY_PATCHES", "DirichletOrienter",
-           "SignAwareOrienter", "WindingPriorOrienter", "AutoOrienter", "ENERGIES"]
+           "SignAwareOrienter", "WindingPriorOrienter", "AutoOrienter"]
 
-ENERGIES = ("dirichlet", "dirichlet+rays", "dirichlet+winding")
 VOTE_WEIGHTINGS = ("none", "significance", "confidence")
 
 
@@ -109,7 +109,7 @@ def orient_by_energy(
     order : int, optional
         Quadrature order of the assembly (``assemble_instance``'s default when None).
     sandbox : callable, optional
-        Runs plugin solvers in a separate process (:func:`qubo_bench.orienters.solve_plan.run_solver_call`).
+        Runs plugin solvers in a separate process (:func:`qubo_bench.orienters.solve_stages.run_solver_call`).
 
     Returns
     -------
@@ -121,13 +121,14 @@ def orient_by_energy(
     """
     from qubo_bench.energy_model import assemble_instance
     from qubo_bench.orientation import face_flips, outward_spins
-    from qubo_bench.orienters.solve_plan import plan_solver, solve
+    from qubo_bench.orienters.solve_plan import plan_solver
+    from qubo_bench.orienters.solve_stages import solve
     from qubo_bench.patches import extract_patches
     from qubo_bench.sign_aware import sign_aware_problem, winding_moments, winding_prior_problem
     from solvers.memory import format_bytes, require_memory
 
-    if energy not in ENERGIES:
-        raise InputError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGIES)}")
+    if energy not in ENERGY_ORIENTERS:
+        raise InputError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGY_ORIENTERS)}")
     if vote_weighting not in VOTE_WEIGHTINGS:
         raise InputError(f"unknown vote weighting {vote_weighting!r}; choose one of {', '.join(VOTE_WEIGHTINGS)}")
     stages = {}

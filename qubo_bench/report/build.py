@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass
 
 from qubo_bench import scoring
+from qubo_bench.results.scored import ScoredResults, read_scored
 from qubo_bench.report import certificate_tables, curves, tables
 from qubo_bench.report.figures import write_curve
 from qubo_bench.report.writers import short_labels, to_markdown, write_table
@@ -19,15 +20,15 @@ __all__ = ["Results", "load_results", "build_report", "CURVE_FUNCTIONS"]
 
 
 @dataclass
-class Results(scoring.ScoredResults):
-    """A results store, read and scored (:class:`qubo_bench.scoring.ScoredResults`), with the
+class Results(ScoredResults):
+    """A results store, read and scored (:class:`qubo_bench.results.scored.ScoredResults`), with the
     :func:`scoring.solver_instance_table` rows as ``pairs``."""
 
     pairs: list = None
 
 
 def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
-    """Read the store at ``db`` and score it (:func:`qubo_bench.scoring.read_scored`).
+    """Read the store at ``db`` and score it (:func:`qubo_bench.results.scored.read_scored`).
 
     Parameters
     ----------
@@ -38,7 +39,7 @@ def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
     n_boot, seed : int
         Bootstrap resamples and seed for the TTS99 intervals.
     """
-    read = scoring.read_scored(db, references=references, require_runs=True)
+    read = read_scored(db, references=references, require_runs=True)
     pairs = scoring.solver_instance_table(read.scored, n_boot=n_boot, seed=seed)
     return Results(read.runs, read.instances, read.environments, read.scored, read.optima, pairs)
 
@@ -212,6 +213,12 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     written["figures"] += scale_part["figures"]
     written["tables"] += scale_part["tables"]
     lines += scale_part["lines"]
+    from qubo_bench.report.orient_section import orient_sections
+
+    orient_part = orient_sections(results.runs, results.instances, out_dir)
+    written["figures"] += orient_part["figures"]
+    written["tables"] += orient_part["tables"]
+    lines += orient_part["lines"]
     if gallery_lines:
         lines += ["## Galleries", ""] + gallery_lines
     lines += ["## What the campaign was", ""] + tables.campaign_setup(results.runs, results.instances) + [""]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from qubo_bench.campaign.store import decode_spins
+from qubo_bench.results.store import decode_spins
 from qubo_bench.orientation import face_flips, outward_spins
 from qubo_bench.report.gallery import Orientation, write_gallery
 from qubo_bench.orientation import spins_of_flips

@@ -1,23 +1,21 @@
 """Scores for benchmark runs: optimality gaps, success, time to solution, ground-truth accuracy.
 
 Everything here works on plain records (dicts, as stored one per run by
-:mod:`qubo_bench.campaign.store`) and returns plain rows (lists of dicts). The package is cut by
+:mod:`qubo_bench.results.store`) and returns plain rows (lists of dicts). The package is cut by
 job; this module re-exports every public name, so ``scoring.score_runs`` etc. keep working:
 
 - :mod:`.metrics`: per-run quantities (energy scale and tolerance, relative gap, success, TTS99);
 - :mod:`.truth`: ground-truth accuracy of one orientation;
 - :mod:`.aggregation`: reference optima and the tables across runs;
-- :mod:`.from_store`: the one function from a results store to scored rows (run, report, export);
 - :mod:`.text`: the terminal table (``qubo-bench run``'s summary).
 
 Definitions are in each module's docstring and in MATH.md §8.
 """
 
-from qubo_bench.scoring import aggregation, from_store, metrics, text, truth
+from qubo_bench.scoring import aggregation, metrics, text, truth
 from qubo_bench.scoring.aggregation import *  # noqa: F401,F403
-from qubo_bench.scoring.from_store import *  # noqa: F401,F403
 from qubo_bench.scoring.metrics import *  # noqa: F401,F403
 from qubo_bench.scoring.text import *  # noqa: F401,F403
 from qubo_bench.scoring.truth import *  # noqa: F401,F403
 
-__all__ = [*aggregation.__all__, *from_store.__all__, *metrics.__all__, *text.__all__, *truth.__all__]
+__all__ = [*aggregation.__all__, *metrics.__all__, *text.__all__, *truth.__all__]

@@ -1,6 +1,6 @@
 """Certified gaps: solver energies measured against a proven lower bound instead of the best found.
 
-A campaign stores one certified lower bound per instance (:mod:`qubo_bench.campaign.bounds`,
+A campaign stores one certified lower bound per instance (:mod:`qubo_bench.results.bounds_table`,
 computed by :func:`solvers.bounds.lower_bound`). With it:
 
 - the **certified gap** of a run is ``(E − LB)/|E|`` (``/scale`` when |E| is below the absolute

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Regenerate the real-mesh orientation campaign (issue 14) and its table and figure in reports/orient/.
+# Regenerate the real-mesh orientation campaign (issue 14) and its report in reports/orient/
+# (orient_real.{md,csv,png}: every orienter per case; README.md: the full report of the store).
 # Needs the meshes extra (pip install 'qubo-bench[meshes]') and libigl. About 20 minutes with 2 workers
 # on a busy 2-core machine. Usage (from anywhere): bash reports/orient/regenerate.sh
 set -euo pipefail
@@ -8,4 +9,4 @@ db=reports/orient/results.sqlite
 rm -f "$db" "$db-wal" "$db-shm"
 python -m qubo_bench run qubo_bench/campaign/orient_real.toml --db "$db" --workers 2 --quiet
 python -c "import sqlite3, sys; c = sqlite3.connect(sys.argv[1]); c.execute('PRAGMA wal_checkpoint(TRUNCATE)'); c.close()" "$db"
-python -m qubo_bench.orienters.campaign_table "$db" reports/orient
+python -m qubo_bench report --db "$db" -o reports/orient --no-gallery --quiet

@@ -21,6 +21,8 @@ ENERGY_NPZ_KEYS = ("Q", "h", "offset")
 
 #: Keys of a sparse energy file's Q (CSR arrays) and its dropped-mass bound.
 SPARSE_Q_KEYS = ("Q_data", "Q_indices", "Q_indptr", "Q_shape", "dropped_mass")
+#: Old names of scalar extras, read under their new names (the absolute ε was stored as "eps" before 0.2).
+LEGACY_KEYS = {"eps": "eps_abs"}
 
 #: Files whose arrays exceed this many bytes are stored uncompressed: zlib runs at tens of
 #: MB/s, so a 1 GB Q took minutes to deflate, for a small saving on float64 data.
@@ -57,7 +59,7 @@ def write_energy_npz(path, problem: IsingProblem, **extra_arrays) -> None:
         ``Q_indices``, ``Q_indptr``, ``Q_shape`` and the scalar ``dropped_mass`` instead of ``Q``.
     **extra_arrays
         Stored under their names, e.g. ``Lambda`` (n, n), ``face_patch`` (F,), ``patch_flip``
-        (F,), ``eps``, ``eps_rel``, ``method`` (str), ``meta`` (dict, stored as JSON text).
+        (F,), ``eps_abs``, ``eps_rel``, ``method`` (str), ``meta`` (dict, stored as JSON text).
         ``None`` values are skipped; a ``scipy.sparse`` matrix is stored as its CSR arrays
         ``<name>_data`` etc.
 
@@ -119,7 +121,8 @@ def read_energy_npz(path) -> IsingProblem:
     """The problem of an energy file (keys ``Q``, ``h``, ``offset``; ``h``/``offset`` optional).
 
     A sparse file (``Q_data``, ``Q_indices``, ``Q_indptr``, ``Q_shape``, ``dropped_mass``) gives a
-    sparse problem with its ``dropped_mass``. Scalar extras (``eps``, ``eps_rel``, ``method``) and
+    sparse problem with its ``dropped_mass``. Scalar extras (``eps_abs``, ``eps_rel``, ``method``; the
+    absolute ε of older files, stored as ``eps``, is read as ``eps_abs``) and
     the JSON ``meta`` go into ``problem.meta``; array extras (``Lambda``, ``face_patch``, …) stay
     in the file, read them with ``numpy.load``. The memory a dense Q needs is checked before it
     is loaded.
@@ -163,7 +166,8 @@ def read_energy_npz(path) -> IsingProblem:
                 continue
             value = archive[key]
             if value.dtype.kind in "fiubU":
-                meta[key] = value.item()
+                # energy files before 0.2 stored the absolute ε under the ambiguous key "eps"
+                meta[LEGACY_KEYS.get(key, key)] = value.item()
     if np.ndim(offset) != 0 or (np.asarray(offset).dtype.kind not in "fiu"):
         raise ProblemFileError(f"{path}: 'offset' must be a number, got shape {np.shape(offset)}")
     meta.update({"source": os.fspath(path), "format": "energy-npz"})

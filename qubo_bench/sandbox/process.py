@@ -1,11 +1,12 @@
 """The sandbox: every run in a worker process, under a hard wall-clock limit.
 
-A :class:`Sandbox` owns one worker process (:mod:`qubo_bench.campaign.worker`). It sends a task,
+A :class:`Sandbox` owns one worker process (:mod:`qubo_bench.sandbox.worker`). It sends a task,
 waits for the worker to announce that the (warmed-up) solver has started, and from then on allows
 the run ``hard_limit`` seconds: past that it kills the process (status ``timeout``) and starts a
 fresh one for the next task. A worker that dies (segfault, ``os._exit``) gives status ``error``
-with what it wrote on stderr. Either way the campaign goes on. :func:`run_sandboxed` solves one
-problem that way, for the commands that solve one (``solve``, ``orient``).
+with what it wrote on stderr. Either way the campaign goes on.
+:func:`qubo_bench.sandbox.one_off.solve_in_sandbox` solves one problem that way, for the commands
+that solve one (``solve``, ``orient``).
 """
 
 from __future__ import annotations
@@ -20,12 +21,10 @@ import sys
 import tempfile
 import time
 
-from qubo_bench.campaign.framing import FRAME_HEADER, encode_frame
+from qubo_bench.sandbox.framing import FRAME_HEADER, encode_frame
+from qubo_bench.sandbox.limits import DEFAULT_SETUP_LIMIT
 
-__all__ = ["Sandbox", "run_sandboxed", "DEFAULT_SETUP_LIMIT", "THREAD_VARIABLES"]
-
-#: Seconds a worker may take to start, build the solver and warm it up (JIT compilation).
-DEFAULT_SETUP_LIMIT = 300.0
+__all__ = ["Sandbox", "THREAD_VARIABLES"]
 #: Environment variables that bound the threads of numerical libraries in a worker.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
@@ -64,7 +63,7 @@ class Sandbox:
     def _start(self) -> None:
         self._stderr = tempfile.TemporaryFile()
         self._process = subprocess.Popen(
-            [sys.executable, "-m", "qubo_bench.campaign.worker"],
+            [sys.executable, "-m", "qubo_bench.sandbox.worker"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._stderr,
             env=self._environment(),
         )
@@ -167,7 +166,7 @@ class Sandbox:
 
     # -------------------------------------------------------------------------------- runs
 
-    def run(self, task: dict, payload: dict) -> dict:
+    def execute(self, task: dict, payload: dict) -> dict:
         """Run ``task`` on ``payload`` and return its result columns (never raises for the run).
 
         Parameters
@@ -182,7 +181,7 @@ class Sandbox:
         -------
         dict
             ``status`` (ok, timeout, error), ``energy``, ``spins``, ``wall_time``, ... and
-            ``environment`` (the worker's :func:`~qubo_bench.campaign.environment.environment_info`).
+            ``environment`` (the worker's :func:`~qubo_bench.sandbox.environment.environment_info`).
         """
         setup_deadline = time.monotonic() + self.setup_limit
         try:
@@ -213,50 +212,3 @@ class Sandbox:
         except (_Killed, EOFError):
             return self._died("during the run")
         return row
-
-
-def run_sandboxed(problem, solver_name: str, params: dict | None = None, *, seed=None, time_limit=None,
-                  hard_limit=None, setup_limit: float = DEFAULT_SETUP_LIMIT, warmup: bool = False) -> dict:
-    """Solve ``problem`` once in a fresh worker process, as a campaign run would be.
-
-    For commands that solve one problem (``solve``, ``orient``): a solver that hangs past
-    ``hard_limit`` is killed, one that crashes its process (segfault, ``os._exit``) cannot take
-    the caller with it.
-
-    Parameters
-    ----------
-    problem : solvers.problem.IsingProblem
-    solver_name : str
-        Registry name or plugin path ``module:Class``.
-    params : dict, optional
-        Solver parameters.
-    seed : int, optional
-    time_limit : float, optional
-        Seconds given to the solver (it should stop by itself).
-    hard_limit : float, optional
-        Wall-clock seconds after the solver starts at which its process is killed; None waits
-        for ever.
-    setup_limit : float
-        Seconds for the worker to start, build the solver and (with ``warmup``) warm it up.
-    warmup : bool
-        Warm the solver up first (untimed), as a campaign does.
-
-    Returns
-    -------
-    dict
-        ``status`` (ok, timeout, error, ...) and ``message``; when the solver returned, also
-        ``result``, the harness's :class:`solvers.result.Result` (energy recomputed from the
-        problem). A run killed at ``hard_limit`` or the setup limit has status ``timeout``, a
-        dead worker status ``error``, without ``result``.
-    """
-    task = {"instance_key": "run_sandboxed", "kind": "solver", "solver_name": solver_name,
-            "params": dict(params or {}), "seed": seed, "time_limit": time_limit, "hard_limit": hard_limit,
-            "warmup": warmup, "raw_result": True}
-    payload = {"instance_key": "run_sandboxed", "problem": problem, "instance": None, "patches": None}
-    sandbox = Sandbox(setup_limit=setup_limit)
-    try:
-        row = sandbox.run(task, payload)
-    finally:
-        sandbox.close()
-    row.pop("environment", None)
-    return row

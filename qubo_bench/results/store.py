@@ -6,11 +6,11 @@ SIGKILL) leaves every committed run intact and never a duplicate; running the ca
 skips the runs already stored (resume). Only the campaign's main process writes.
 
 Several campaigns may share one file: before it runs a run, a runner claims it with a lease row
-(:mod:`~qubo_bench.campaign.leases`), so concurrent runners split the plan, and a lease whose owner
+(:mod:`~qubo_bench.results.leases`), so concurrent runners split the plan, and a lease whose owner
 died is taken over by the next runner that starts.
 
-The tables and columns are in :mod:`~qubo_bench.campaign.store_schema`. Nothing but a store is
-ever written: :func:`~qubo_bench.campaign.store_schema.inspect_store` reads a file's header and
+The tables and columns are in :mod:`~qubo_bench.results.sql_schema`. Nothing but a store is
+ever written: :func:`~qubo_bench.results.sql_schema.inspect_store` reads a file's header and
 tables without changing it, and a file that is neither empty nor a store of this schema is
 refused. Readers (``export``, ``report``) open it with ``mode=ro``.
 """
@@ -24,8 +24,8 @@ import sqlite3
 import threading
 import time
 
-from qubo_bench.campaign.leases import Leases
-from qubo_bench.campaign.store_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION, inspect_store,
+from qubo_bench.results.leases import Leases
+from qubo_bench.results.sql_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION, inspect_store,
                                               read_only_uri)
 from qubo_bench.errors import InputError
 
@@ -140,7 +140,7 @@ class ResultStore(Leases):
         self._insert("instances", INSTANCE_COLUMNS, row)
 
     def record_environment(self, environment: dict) -> str:
-        """Store an :func:`~qubo_bench.campaign.environment.environment_info` dict once; return its id."""
+        """Store an :func:`~qubo_bench.sandbox.environment.environment_info` dict once; return its id."""
         key = environment["environment_id"]
         if key not in self._known_environments:
             self._insert("environments", ("environment_id", "python", "platform", "machine", "packages"), environment)

@@ -107,18 +107,18 @@ def execute_task(task: dict, payload: dict, solver) -> dict:
     Parameters
     ----------
     task : dict
-        ``kind``, ``seed``, ``time_limit`` (see :class:`~qubo_bench.campaign.sandbox.Sandbox`).
+        ``kind``, ``seed``, ``time_limit`` (see :class:`~qubo_bench.sandbox.process.Sandbox`).
     payload : dict
         :meth:`~qubo_bench.campaign.prepared.PreparedInstance.payload`.
     solver
-        Built by :func:`~qubo_bench.campaign.factory.build_solver`.
+        Built by :func:`~qubo_bench.sandbox.factory.build_component`.
     """
     if task["kind"] == "solver":
         from solvers.harness import run
 
         result = run(solver, payload["problem"], time_limit=task["time_limit"], seed=task["seed"])
         row = result_columns(result)
-        if task.get("raw_result"):  # run_sandboxed: the caller wants the harness's Result itself
+        if task.get("raw_result"):  # solve_in_sandbox: the caller wants the harness's Result itself
             row["result"] = result
             return row
         spins = row["spins"]

@@ -1,10 +1,10 @@
-"""The worker process: runs benchmark tasks sent by a :class:`~qubo_bench.campaign.sandbox.Sandbox`.
+"""The worker process: runs benchmark tasks sent by a :class:`~qubo_bench.sandbox.process.Sandbox`.
 
-Started as ``python -m qubo_bench.campaign.worker``. It reads frames (:mod:`~qubo_bench.campaign.framing`)
+Started as ``python -m qubo_bench.sandbox.worker``. It reads frames (:mod:`~qubo_bench.sandbox.framing`)
 on stdin and answers on the original stdout (file descriptor 1 is pointed at stderr, so a solver that
 prints cannot corrupt the protocol). For each task it builds (and caches) the solver
-(:mod:`~qubo_bench.campaign.factory`), warms it up once, announces ``started``, runs and scores it
-(:mod:`~qubo_bench.campaign.tasks`), and answers ``done`` with the result row. Whatever a task
+(:mod:`~qubo_bench.sandbox.factory`), warms it up once, announces ``started``, runs and scores it
+(:mod:`~qubo_bench.sandbox.tasks`), and answers ``done`` with the result row. Whatever a task
 raises becomes an ``error`` row with its message.
 """
 
@@ -16,9 +16,9 @@ import time
 import traceback
 from collections import OrderedDict
 
-from qubo_bench.campaign.factory import build_solver
-from qubo_bench.campaign.framing import read_frame, write_frame
-from qubo_bench.campaign.tasks import execute_task, warm_up
+from qubo_bench.sandbox.factory import build_component
+from qubo_bench.sandbox.framing import read_frame, write_frame
+from qubo_bench.sandbox.tasks import execute_task, warm_up
 
 __all__ = ["main"]
 
@@ -57,7 +57,7 @@ def main() -> None:
     if init is None:
         return
     sys.path[:] = init["sys_path"]
-    from qubo_bench.campaign.environment import environment_info
+    from qubo_bench.sandbox.environment import environment_info
 
     environment = environment_info()
     write_frame(protocol_out, ("ready", environment))
@@ -85,7 +85,7 @@ def main() -> None:
         warm_key = solver_key + ((task.get("dim"),) if task["kind"] == "orienter" else ())
         try:
             if solver_key not in solvers:
-                solvers[solver_key] = build_solver(task["kind"], task["solver_name"], task["params"])
+                solvers[solver_key] = build_component(task["kind"], task["solver_name"], task["params"])
             solver = solvers[solver_key]
             if task.get("warmup", True) and warm_key not in warmed:
                 warm_up(task["kind"], solver, task["time_limit"], task.get("dim"))

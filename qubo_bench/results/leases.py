@@ -4,7 +4,7 @@ Before it runs a run, a runner claims it with a lease row (owner, host, PID, hea
 ``BEGIN IMMEDIATE`` transaction; it renews its leases every :data:`LEASE_HEARTBEAT` seconds, and a
 lease whose owner died (its PID is gone on this host, or its heartbeat is older than
 :data:`LEASE_TIMEOUT`) is taken over by the next runner that asks. :class:`Leases` holds the
-methods; :class:`~qubo_bench.campaign.store.ResultStore` has them (its ``_conn``, ``_lock`` and
+methods; :class:`~qubo_bench.results.store.ResultStore` has them (its ``_conn``, ``_lock`` and
 ``owner``).
 """
 
@@ -44,7 +44,7 @@ def _lease_alive(lease, now: float) -> bool:
 
 
 class Leases:
-    """The lease methods of :class:`~qubo_bench.campaign.store.ResultStore` (a mixin)."""
+    """The lease methods of :class:`~qubo_bench.results.store.ResultStore` (a mixin)."""
 
     def claim_run(self, run_key: str) -> str:
         """Claim ``run_key`` for this process, atomically across processes sharing the file.

@@ -4,7 +4,7 @@ Tables: ``runs`` (one row per run), ``instances`` (one row per instance key), ``
 (package versions and machine information, referenced by each run), ``leases`` (runs being run
 now) and ``reference_optima`` (each instance's E* and whether it is proven: derived from the runs,
 rewritten after each campaign). :func:`inspect_store` reads a file's header and tables without
-changing it; :class:`~qubo_bench.campaign.store.ResultStore` refuses a file that is neither empty
+changing it; :class:`~qubo_bench.results.store.ResultStore` refuses a file that is neither empty
 nor a store of this schema version.
 """
 

@@ -1,7 +1,7 @@
 """The frames of the worker protocol: a length header, then a pickle.
 
-The :class:`~qubo_bench.campaign.sandbox.Sandbox` (the parent) and the worker process
-(:mod:`qubo_bench.campaign.worker`) exchange messages as frames: an 8-byte big-endian length,
+The :class:`~qubo_bench.sandbox.process.Sandbox` (the parent) and the worker process
+(:mod:`qubo_bench.sandbox.worker`) exchange messages as frames: an 8-byte big-endian length,
 then that many bytes of pickle.
 """
 

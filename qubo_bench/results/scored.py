@@ -52,8 +52,8 @@ def read_scored(source, *, references=None, labels=None, require_runs=False) -> 
     require_runs : bool
         Raise :class:`InputError` when the store holds no runs.
     """
-    from qubo_bench.campaign.bounds import attach_bounds
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.bounds_table import attach_bounds
+    from qubo_bench.results.store import ResultStore
 
     if isinstance(source, ResultStore):
         runs, instances, environments = source.runs(), source.instances(), source.environments()

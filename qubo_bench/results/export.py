@@ -12,7 +12,7 @@ import json
 import os
 import sys
 
-from qubo_bench import scoring
+from qubo_bench.results.scored import read_scored
 from qubo_bench.errors import InputError
 from qubo_bench.values import csv_cell, json_safe
 
@@ -36,7 +36,7 @@ def export_rows(db_path, *, references=None) -> list:
     references : collection of str, optional
         Solvers whose best energies define the reference optimum (all when None).
     """
-    read = scoring.read_scored(db_path, references=references)
+    read = read_scored(db_path, references=references)
     scored, optima = read.scored, read.optima
     rows = []
     for run in scored:

@@ -6,7 +6,7 @@ The schema builds each one once to check its parameters and read its defaults
 
 from __future__ import annotations
 
-__all__ = ["build_solver"]
+__all__ = ["build_component"]
 
 
 def _import_plugin(path: str):
@@ -27,7 +27,7 @@ def _import_plugin(path: str):
         raise InputError(f"plugin {path!r}: {module_name} has no attribute {attribute}") from None
 
 
-def build_solver(kind: str, name: str, params: dict):
+def build_component(kind: str, name: str, params: dict):
     """The solver or orienter ``name`` with keyword ``params``.
 
     ``name`` is a registry name (``solvers.registry`` for solvers, ``qubo_bench.orienters`` for
