@@ -18,7 +18,7 @@ from qubo_bench.sign_aware import (
     DEFAULT_LAMBDA, DEFAULT_MU, DEFAULT_PRIOR_POINTS, transparency, transparency_gate, vote_significance,
 )
 
-__all__ = ["orient_by_energy", "connect_coincident", "energy_bytes", "MAX_ENERGY_PATCHES", "DirichletOrienter",
+__all__ = ["orient_by_energy", "connect_coincident", "energy_bytes", "MAX_ENERGY_PATCHES", "StageClock", "DirichletOrienter",
            "SignAwareOrienter", "WindingPriorOrienter", "AutoOrienter"]
 
 VOTE_WEIGHTINGS = ("none", "significance", "confidence")
@@ -119,101 +119,143 @@ def orient_by_energy(
         ``solver_reason``, ``global_sign``, ``n_rays`` (when rays were cast) and
         ``stage_times`` (seconds per stage).
     """
-    from qubo_bench.energy_model import assemble_instance
-    from qubo_bench.orientation import face_flips, outward_spins
+    from qubo_bench.orientation import face_flips
     from qubo_bench.orienters.solve_plan import plan_solver
     from qubo_bench.orienters.solve_stages import solve
     from qubo_bench.patches import extract_patches
-    from qubo_bench.sign_aware import sign_aware_problem, winding_moments, winding_prior_problem
-    from solvers.memory import format_bytes, require_memory
+    from solvers.memory import require_memory
 
     if energy not in ENERGY_ORIENTERS:
         raise InputError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGY_ORIENTERS)}")
     if vote_weighting not in VOTE_WEIGHTINGS:
         raise InputError(f"unknown vote weighting {vote_weighting!r}; choose one of {', '.join(VOTE_WEIGHTINGS)}")
-    stages = {}
-    clock = time.perf_counter()
-
-    def lap(stage):
-        nonlocal clock
-        now = time.perf_counter()
-        stages[stage] = stages.get(stage, 0.0) + now - clock
-        clock = now
-
-    note = progress if progress is not None else (lambda text: None)
-    note(f"extracting patches of {instance.n_faces} faces")
+    clock = StageClock(progress)
+    clock.note(f"extracting patches of {instance.n_faces} faces")
     work = connect_coincident(instance) if connect else instance
     patches = extract_patches(work)
     n = patches.n_patches
-    lap("patches")
+    clock.lap("patches")
     if n == 0:
         raise InputError("the mesh has no faces to orient")
     info = {"n_patches": n}
-
-    def votes_of(k, weighted=True):
-        from qubo_bench.orienters.ray_visibility import visibility_votes
-
-        note(f"casting up to {min(2 * k * n, max_rays or 2 * k * n)} rays")
-        votes, ray_info = visibility_votes(work.vertices, patches.oriented_faces, patches.face_patch, n,
-                                           rays_per_patch=k, seed=seed, max_rays=max_rays)
-        info.update(n_rays=ray_info["n_rays"], rays_per_patch=ray_info["rays_per_patch"], ray_engine=ray_info["engine"])
-        front, back, both = ray_info["front_escapes"], ray_info["back_escapes"], ray_info["both_escapes"]
-        info["transparency"] = transparency(front, back, both)
-        if weighted and vote_weighting in ("significance", "confidence"):
-            votes = votes * vote_significance(front - both, back - both)
-        if weighted and vote_weighting == "confidence":
-            info["vote_gate"] = transparency_gate(info["transparency"])
-            votes = votes * info["vote_gate"]
-        lap("rays")
-        return votes
-
+    rays = {"rays_per_patch": rays_per_patch, "max_rays": max_rays, "seed": seed, "vote_weighting": vote_weighting}
     if solver == "auto" and n > MAX_ENERGY_PATCHES:
-        # Dense n × n matrices past this size: the ray votes orient each patch alone.
-        votes = votes_of(rays_per_patch, weighted=False)
-        spins = np.where(votes < 0, -1, 1).astype(np.int8)
-        flipped = face_flips(patches, spins)
-        lap("sign")
-        info.update(energy=None, proven_optimal=False, status="ok", solver="none",
-                    solver_reason=(f"{n} > {MAX_ENERGY_PATCHES} patches: the energy would need "
-                                   f"{format_bytes(energy_bytes(n))}; each patch turned by its ray vote"),
-                    quality="no energy minimized", global_sign="ray votes, per patch", stage_times=stages)
-        return flipped, info
+        return _orient_by_votes(work, patches, rays, clock, info)
     plan = plan_solver(n, solver, solver_params, time_limit)
     require_memory(energy_bytes(n), f"the energy of {n} patches (dense {n} × {n})")
-    note(f"assembling Q of {n} patches ({method} method)")
-    kwargs = {"method": method} if eps is None else {"method": method, "eps": eps}
-    if order is not None:
-        kwargs["order"] = order
-    model = assemble_instance(work, patches=patches, **kwargs)
-    problem = model.problem
-    lap("assemble")
-    if energy == "dirichlet+rays":
-        problem = sign_aware_problem(problem, votes_of(rays_per_patch), lam)
-    elif energy == "dirichlet+winding":
-        note(f"sampling winding numbers of {n} patches at {n_points} points")
-        M, m = winding_moments(work.vertices, patches.oriented_faces, patches.face_patch, n,
-                               n_points=n_points, seed=seed)
-        problem = winding_prior_problem(problem, M, m, mu)
-        lap("prior")
-    note(f"solving {n} patches with {plan.label}")
+    problem = _energy_problem(work, patches, energy, rays, clock, info, method=method, eps=eps, order=order,
+                              lam=lam, mu=mu, n_points=n_points)
+    clock.note(f"solving {n} patches with {plan.label}")
     outcome = solve(problem, plan, seed=seed, sandbox=sandbox)
-    lap("solve")
-    spins = outcome.spins
-    if energy == "dirichlet" or not problem.has_linear:
-        # E(s) = E(−s): choose the sign whose winding number is about 1 inside (MATH.md §1)
-        spins, sign_info = outward_spins(work, patches, spins)
-        global_sign = "winding number"
-    else:
-        sign_info = {}
-        global_sign = f"energy ({'visibility field' if energy == 'dirichlet+rays' else 'winding prior'})"
+    clock.lap("solve")
+    spins, global_sign, sign_info = _global_sign(work, patches, problem, outcome.spins, energy)
     flipped = face_flips(patches, spins)
-    lap("sign")
+    clock.lap("sign")
     info.update(
         energy=float(problem.energy(spins)), proven_optimal=outcome.proven_optimal, quality=outcome.quality,
         lower_bound=outcome.lower_bound, status=outcome.status, solver=outcome.solver, solver_reason=plan.reason,
-        solver_stages=outcome.stage_results, global_sign=global_sign, stage_times=stages, **sign_info,
+        solver_stages=outcome.stage_results, global_sign=global_sign, stage_times=clock.stages, **sign_info,
     )
     return flipped, info
+
+
+class StageClock:
+    """Seconds per stage of a pipeline, and a progress line as each stage starts.
+
+    Parameters
+    ----------
+    progress : callable, optional
+        Called with one line of text per stage (None: silent).
+    """
+
+    def __init__(self, progress=None):
+        self.stages = {}
+        self._since = time.perf_counter()
+        self.note = progress if progress is not None else (lambda text: None)
+
+    def lap(self, stage: str) -> None:
+        """Charge the time since the last lap to ``stage``."""
+        now = time.perf_counter()
+        self.stages[stage] = self.stages.get(stage, 0.0) + now - self._since
+        self._since = now
+
+
+def _visibility_votes(work, patches, rays: dict, clock: StageClock, info: dict, *, weighted: bool = True):
+    """(n,) float64 ray-visibility votes of the patches, weighted as ``rays["vote_weighting"]`` says.
+
+    ``info`` gets ``n_rays``, ``rays_per_patch``, ``ray_engine``, ``transparency`` (and ``vote_gate``).
+    """
+    from qubo_bench.orienters.ray_visibility import visibility_votes
+
+    n, k, max_rays = patches.n_patches, rays["rays_per_patch"], rays["max_rays"]
+    clock.note(f"casting up to {min(2 * k * n, max_rays or 2 * k * n)} rays")
+    votes, ray_info = visibility_votes(work.vertices, patches.oriented_faces, patches.face_patch, n,
+                                       rays_per_patch=k, seed=rays["seed"], max_rays=max_rays)
+    info.update(n_rays=ray_info["n_rays"], rays_per_patch=ray_info["rays_per_patch"], ray_engine=ray_info["engine"])
+    front, back, both = ray_info["front_escapes"], ray_info["back_escapes"], ray_info["both_escapes"]
+    info["transparency"] = transparency(front, back, both)
+    if weighted and rays["vote_weighting"] in ("significance", "confidence"):
+        votes = votes * vote_significance(front - both, back - both)
+    if weighted and rays["vote_weighting"] == "confidence":
+        info["vote_gate"] = transparency_gate(info["transparency"])
+        votes = votes * info["vote_gate"]
+    clock.lap("rays")
+    return votes
+
+
+def _orient_by_votes(work, patches, rays: dict, clock: StageClock, info: dict):
+    """Past :data:`MAX_ENERGY_PATCHES` (dense n × n matrices): each patch turned by its ray vote."""
+    from qubo_bench.orientation import face_flips
+    from solvers.memory import format_bytes
+
+    n = patches.n_patches
+    votes = _visibility_votes(work, patches, rays, clock, info, weighted=False)
+    spins = np.where(votes < 0, -1, 1).astype(np.int8)
+    flipped = face_flips(patches, spins)
+    clock.lap("sign")
+    info.update(energy=None, proven_optimal=False, status="ok", solver="none",
+                solver_reason=(f"{n} > {MAX_ENERGY_PATCHES} patches: the energy would need "
+                               f"{format_bytes(energy_bytes(n))}; each patch turned by its ray vote"),
+                quality="no energy minimized", global_sign="ray votes, per patch", stage_times=clock.stages)
+    return flipped, info
+
+
+def _energy_problem(work, patches, energy: str, rays: dict, clock: StageClock, info: dict, *, method, eps, order,
+                    lam, mu, n_points):
+    """The Ising problem of ``energy``: the assembled Dirichlet Q, plus the visibility field or the winding prior."""
+    from qubo_bench.energy_model import assemble_instance
+    from qubo_bench.sign_aware import sign_aware_problem, winding_moments, winding_prior_problem
+
+    n = patches.n_patches
+    clock.note(f"assembling Q of {n} patches ({method} method)")
+    kwargs = {"method": method} if eps is None else {"method": method, "eps": eps}
+    if order is not None:
+        kwargs["order"] = order
+    problem = assemble_instance(work, patches=patches, **kwargs).problem
+    clock.lap("assemble")
+    if energy == "dirichlet+rays":
+        problem = sign_aware_problem(problem, _visibility_votes(work, patches, rays, clock, info), lam)
+    elif energy == "dirichlet+winding":
+        clock.note(f"sampling winding numbers of {n} patches at {n_points} points")
+        M, m = winding_moments(work.vertices, patches.oriented_faces, patches.face_patch, n,
+                               n_points=n_points, seed=rays["seed"])
+        problem = winding_prior_problem(problem, M, m, mu)
+        clock.lap("prior")
+    return problem
+
+
+def _global_sign(work, patches, problem, spins, energy: str) -> tuple:
+    """(spins, how the global sign was chosen, extra info) for the solver's ``spins``.
+
+    E(s) = E(−s) for the Dirichlet energy alone: the sign whose winding number is about 1 inside
+    is taken (MATH.md §1). The sign-aware energies have a linear term that sets it.
+    """
+    from qubo_bench.orientation import outward_spins
+
+    if energy == "dirichlet" or not problem.has_linear:
+        spins, sign_info = outward_spins(work, patches, spins)
+        return spins, "winding number", sign_info
+    return spins, f"energy ({'visibility field' if energy == 'dirichlet+rays' else 'winding prior'})", {}
 
 
 class DirichletOrienter(Orienter):
