@@ -14,7 +14,8 @@ import re
 
 from qubo_bench.errors import InputError
 
-__all__ = ["same_file", "companions", "check_output", "check_input", "make_output_directory"]
+__all__ = ["same_file", "companions", "check_output", "check_input", "make_output_directory",
+           "output_format"]
 
 #: Files SQLite keeps beside a database, by suffix, and what they are called in messages.
 SQLITE_COMPANIONS = (("-wal", "write-ahead log"), ("-shm", "shared-memory index"), ("-journal", "rollback journal"))
@@ -130,3 +131,41 @@ def make_output_directory(path, *, what: str = "-o") -> None:
         os.makedirs(path, exist_ok=True)
     except OSError as exc:
         raise InputError(f"{path}: cannot create the {what} directory ({exc.strerror or exc})") from None
+
+
+#: Suffixes that name a format some qubo-bench command reads or writes: a file named so in another
+#: format would be misread later, so a writer refuses the mismatch.
+KNOWN_SUFFIXES = frozenset({"npz", "bqm", "bqp", "orlib", "mqlib", "csv", "json", "sqlite", "db", "toml",
+                            "obj", "off", "ply", "stl", "glb", "gltf", "svg", "dxf", "mtl"})
+
+
+def output_format(output, given: str | None, by_suffix: dict, *, what: str = "--format") -> str:
+    """The format to write ``output`` in: ``given``, or the one its suffix names; a mismatch refused.
+
+    Parameters
+    ----------
+    output : path
+    given : str or None
+        The format asked for (``--format``); None: the suffix decides.
+    by_suffix : dict
+        Suffix (lower case, no dot) -> the format it names, for this writer.
+
+    Raises
+    ------
+    InputError
+        ``given`` is None and the suffix names none of the writer's formats, or the suffix names a
+        format (any of :data:`KNOWN_SUFFIXES`) other than ``given``.
+    """
+    output = os.fspath(output)
+    suffix = os.path.splitext(output)[1].lower().lstrip(".")
+    implied = by_suffix.get(suffix)
+    if given is None:
+        if implied is None:
+            names = ", ".join(f".{k}" for k in by_suffix)
+            raise InputError(f"{output}: the suffix names none of the formats written here ({names}); "
+                             f"rename the file or give {what}")
+        return implied
+    if implied not in (None, given) or (implied is None and suffix in KNOWN_SUFFIXES):
+        raise InputError(f"{output}: a .{suffix} name for {what} {given}; name the file for its format "
+                         "(or choose the format the name says)")
+    return given

@@ -10,6 +10,8 @@ NAME = "assemble"
 HELP = "assemble the Dirichlet energy E(s) = sᵀQs of a mesh, polyline file or instance"
 
 FORMATS = ("npz", "bqm", "orlib", "mqlib")
+#: The format each output suffix names (OR-Library files are bqpN.txt too: say --format orlib).
+SUFFIX_FORMATS = {"npz": "npz", "bqm": "bqm", "bqp": "orlib", "orlib": "orlib", "mqlib": "mqlib"}
 
 
 def add_arguments(parser) -> None:
@@ -29,8 +31,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--far-tol", type=float, default=assembly.DEFAULT_FAR_TOL,
                         help="boundary (3D): error bound of far patch pairs (multipole or tensor rule) relative to "
                         f"their entry scale (default {assembly.DEFAULT_FAR_TOL:g})")
-    parser.add_argument("--format", default="npz", metavar="FORMAT",
-                        help="npz (energy file, default), bqm (dimod, spin), orlib or mqlib (QUBO text)")
+    parser.add_argument("--format", default=None, metavar="FORMAT",
+                        help="npz (energy file), bqm (dimod, spin), orlib or mqlib (QUBO text); default: the one OUT's "
+                        "suffix names (.npz, .bqm, .bqp or .orlib, .mqlib)")
     parser.add_argument("--weld", type=float, default=None,
                         help="merge vertices closer than this times the bounding-box diagonal before assembling")
     parser.add_argument("--strict", action="store_true",
@@ -44,12 +47,13 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from qubo_bench.energy_model import assemble_instance, energy_file_arrays
     from qubo_bench.geometry_io import load_geometry
-    from qubo_bench.paths import check_output
+    from qubo_bench.paths import check_output, output_format
     from solvers import formats
 
-    if args.format not in FORMATS:
+    if args.format is not None and args.format not in FORMATS:
         raise InputError(f"unknown --format {args.format!r}; choose one of {', '.join(FORMATS)}")
     check_output(args.output, [args.input], what="-o")
+    args.format = output_format(args.output, args.format, SUFFIX_FORMATS)
     threshold = args.sparse_threshold
     if threshold is not None:
         if not (threshold >= 0.0 and threshold < float("inf")):

@@ -43,9 +43,11 @@ def _export_results(args) -> int:
     fmt = args.format
     if fmt is not None and fmt not in RESULT_FORMATS:
         raise InputError(f"unknown --format {fmt!r}; choose one of {', '.join(RESULT_FORMATS)}")
-    if fmt is None:
-        suffix = os.path.splitext(args.output or "")[1].lower().lstrip(".")
-        fmt = suffix if suffix in RESULT_FORMATS else "csv"
+    if args.output is not None:
+        from qubo_bench.paths import output_format
+
+        fmt = output_format(args.output, fmt, {f: f for f in RESULT_FORMATS})
+    fmt = fmt or "csv"  # to stdout
     from qubo_bench.results.export import export_results
 
     export_results(args.db, fmt, args.output)
