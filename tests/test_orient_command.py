@@ -189,12 +189,17 @@ def test_solver_parameters_reach_the_solver(tmp_path, capsys):
 def test_large_inputs_show_progress(tmp_path, capsys, monkeypatch):
     from qubo_bench.commands import orient as orient_command
 
+    import qubo_bench.progress
+
     monkeypatch.setattr(orient_command, "LARGE_INPUT_FACES", 1)
+    monkeypatch.setattr(qubo_bench.progress, "draw_progress", lambda stream=None: True)  # as on a terminal
     source = tmp_path / "cube.obj"
     write_text_mesh(source, CUBE_VERTICES, scrambled_cube_polygons())
     assert main(["orient", str(source), "-o", str(tmp_path / "o.obj"), "--energy", "dirichlet+rays"]) == 0
-    progress = capsys.readouterr().err.splitlines()
-    assert [line.split()[1] for line in progress] == ["extracting", "assembling", "casting", "solving"]
+    err = capsys.readouterr().err
+    stages = [part.replace("\x1b[K", "") for part in err.split("\r")]
+    assert [line.split()[1] for line in stages if line] == ["extracting", "assembling", "casting", "solving"]
+    assert err.endswith("\r\x1b[K")  # the status line is erased at the end
 
 
 def test_energy_and_baseline_are_exclusive(tmp_path, capsys):
