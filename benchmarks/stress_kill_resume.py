@@ -16,7 +16,8 @@ Each trial, in a fresh folder with a cold numba cache (``NUMBA_CACHE_DIR`` of it
 Not part of the test suite (it takes minutes per trial). One JSON line per trial on stdout, then a
 summary; ``--keep`` keeps the trial folders.
 
-    python benchmarks/stress_kill_resume.py --trials 20 --kill-after 20 --resume-limit 90
+    python benchmarks/stress_kill_resume.py --trials 20 --kill-after 20
+    python benchmarks/stress_kill_resume.py --campaign-file benchmarks/stress_kill_resume.toml --cache shared
 """
 
 from __future__ import annotations
@@ -82,7 +83,9 @@ def trial(number: int, args, root: str) -> dict:
                PYTHONPATH=os.pathsep.join(p for p in (REPO, os.environ.get("PYTHONPATH")) if p))
     db = os.path.join(folder, "store.sqlite")
     argv = [sys.executable, "-m", "qubo_bench", "run", "--db", db, "--quiet"]
-    if args.campaign:
+    if args.campaign_file:
+        argv.insert(4, os.path.abspath(args.campaign_file))
+    elif args.campaign:
         argv += ["--campaign", args.campaign]
     busy = _busy_loops(args.busy)
     record = {"trial": number, "load_before": round(os.getloadavg()[0], 2), "kills": []}
@@ -110,6 +113,8 @@ def main(argv=None) -> int:
     parser.add_argument("--resume-limit", type=float, default=None,
                         help="kill the resume too after this many seconds (default: let it finish)")
     parser.add_argument("--campaign", default=None, help="shipped campaign name (default: the default campaign)")
+    parser.add_argument("--campaign-file", default=None,
+                        help="a campaign file instead (benchmarks/stress_kill_resume.toml: a small cut of the default)")
     parser.add_argument("--busy", type=int, default=2, help="busy loops kept running beside each trial (default 2)")
     parser.add_argument("--cache", choices=("cold", "shared"), default="cold",
                         help="cold: a new numba cache per trial; shared: one cache for all trials, cold for the "
