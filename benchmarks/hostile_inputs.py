@@ -239,7 +239,7 @@ def tries(d: str, kinds: dict) -> list:
     for name in kinds["stores"]:
         path = os.path.join(d, name)
         out += [("store", ["export", "--db", path]), ("store", ["report", "--db", path, "-o", os.path.join(d, "rep")])]
-        if name != "missing.sqlite":  # a missing store is created by run: not a bad input
+        if name not in ("missing.sqlite", "empty.sqlite"):  # run creates a missing store, initialises an empty one
             out.append(("store", ["run", os.path.join(d, "c_good.toml"), "--db", path]))
     store, tet = os.path.join(d, "S.sqlite"), os.path.join(d, "tet.obj")
     sameish = [tet, f"{d}/./tet.obj", f"{d}/sub/../tet.obj", os.path.join(d, "link.obj"), os.path.join(d, "hard.ply"),
@@ -264,8 +264,9 @@ def tries(d: str, kinds: dict) -> list:
     e = os.path.join(d, "e.npz")
     for value in ["-1", str(2**32), str(2**70), "x", "1.5", ""]:
         out += [("option", ["solve", e, "--solver", "exhaustive", "--seed", value]), ("option", ["bound", e, "--seed", value]),
-                ("option", ["orient", tet, "-o", os.path.join(d, "o.obj"), "--seed", value]),
-                ("option", ["generate", "gaps3d", "-o", os.path.join(d, "g.npz"), "--seed", value])]
+                ("option", ["orient", tet, "-o", os.path.join(d, "o.obj"), "--seed", value])]
+        if value != str(2**32):  # instance seeds go up to 2**63
+            out.append(("option", ["generate", "gaps3d", "-o", os.path.join(d, "g.npz"), "--seed", value]))
     for value in ["0", "-1", "inf", "nan", "x", "-inf"]:
         out += [("option", ["solve", e, "--solver", "exhaustive", "--time-limit", value]),
                 ("option", ["bound", e, "--time-limit", value]),
