@@ -222,6 +222,16 @@ CAMPAIGNS = {
 }
 
 
+def make_folder(folder: str) -> dict:
+    """The folder of every try: the bad files, the campaign files (``c_*.toml``); returns the kinds."""
+    os.mkdir(folder)
+    kinds = make_files(folder)
+    for name, text in {"c_good": HEAD + RANDOM + SOLVER, **CAMPAIGNS}.items():
+        with open(os.path.join(folder, name + ".toml"), "w") as handle:
+            handle.write(text)
+    return kinds
+
+
 def tries(d: str, kinds: dict) -> list:
     """Every command line to try, as ``(kind, argv)``."""
     out = []
@@ -410,13 +420,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     root = tempfile.mkdtemp(prefix="qubo-bench-hostile-")
     folder = os.path.join(root, "files")
-    os.mkdir(folder)
-    kinds = make_files(folder)
-    with open(os.path.join(folder, "c_good.toml"), "w") as handle:
-        handle.write(HEAD + RANDOM + SOLVER)
-    for name, text in CAMPAIGNS.items():
-        with open(os.path.join(folder, name + ".toml"), "w") as handle:
-            handle.write(text)
+    kinds = make_folder(folder)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         p for p in (os.path.dirname(os.path.dirname(os.path.abspath(__file__))), os.environ.get("PYTHONPATH")) if p))
     counts, by_kind, bad = {}, {}, []
@@ -446,13 +450,7 @@ def main(argv=None) -> int:
                 os.remove(path)
         if any(after.get(p) != v for p, v in before.items()):
             shutil.rmtree(folder)
-            os.mkdir(folder)
-            kinds = make_files(folder)
-            with open(os.path.join(folder, "c_good.toml"), "w") as handle:
-                handle.write(HEAD + RANDOM + SOLVER)
-            for name, text in CAMPAIGNS.items():
-                with open(os.path.join(folder, name + ".toml"), "w") as handle:
-                    handle.write(text)
+            kinds = make_folder(folder)
     total = sum(counts.values())
     summary = {"tries": total, **{k: counts.get(k, 0) for k in ("clean", "damaged", "left files", "exit 1",
                                                                "several lines", "silent", "hung", "other")},
