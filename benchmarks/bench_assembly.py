@@ -24,6 +24,7 @@ import json
 import os
 import platform
 import statistics
+import sys
 import time
 
 import numba
@@ -33,7 +34,8 @@ import trimesh
 import assembly
 from qubo_bench.instance import Instance
 from qubo_bench.patches import extract_patches
-from timing import median_time
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # the benchmarks' helpers, also when imported by path
+from timing import median_time  # noqa: E402
 
 COMPARISON_EPS = 1e-9
 QUADRATURE_DEGREES = (1, 2, 4, 6, 8, 10, 12, 16, 20, 30, 40)

@@ -13,11 +13,12 @@ import argparse
 import math
 import os
 import platform
-
+import sys
 
 from qubo_bench.generators import generate
 from qubo_bench.patches import extract_patches
-from timing import median_time
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # the benchmarks' helpers, also when imported by path
+from timing import median_time  # noqa: E402
 
 
 def family_params(faces: int) -> list:

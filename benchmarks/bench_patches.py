@@ -4,13 +4,16 @@ Run: ``python benchmarks/bench_patches.py``. Meshes are icospheres with 5% of th
 and half of the rest flipped, plus a soup of the same size.
 """
 
+import os
 import platform
+import sys
 
 import numpy as np
 import trimesh
 
 from qubo_bench.patches import extract_patches
-from timing import median_time
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # the benchmarks' helpers, also when imported by path
+from timing import median_time  # noqa: E402
 
 
 def corrupted_icosphere(level, seed=0):

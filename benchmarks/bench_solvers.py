@@ -44,6 +44,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))  # timing, also when imported by path
 
 from qubo_bench.scoring import time_to_solution  # noqa: E402
 from solvers.testing import random_problem  # noqa: E402
