@@ -22,7 +22,29 @@ from solvers.component import Component
 from solvers.problem import IsingProblem
 from solvers.result import Result
 
-__all__ = ["Solver", "SolverOutput", "Deadline", "ParameterError", "SolverSkipped", "check_problem"]
+__all__ = ["Solver", "SolverOutput", "Deadline", "ParameterError", "SolverSkipped", "check_problem", "BUDGETS",
+           "check_budget"]
+
+#: The two kinds of budget. ``"work"``: the run ends on its work (reads, sweeps, restarts,
+#: deterministic time), the time limit is a safety net, and the outcome does not depend on the
+#: load. ``"time"``: a heuristic keeps searching (more restarts, more reads) until the time
+#: limit, and reaching it is the plan (status ``ok``), not a ``timeout``.
+BUDGETS = ("work", "time")
+
+
+def check_budget(budget, time_limit, owner=None) -> str:
+    """``budget`` checked (None is ``"work"``): one of :data:`BUDGETS`; a time budget needs a time
+    limit, and ``owner`` (a solver), when given, must support it (``supports_time_budget``)."""
+    budget = "work" if budget is None else budget
+    if budget not in BUDGETS:
+        raise ParameterError(f"budget must be 'work' or 'time', got {budget!r}")
+    if budget == "time":
+        if time_limit is None:
+            raise ParameterError("a time budget needs a time limit")
+        if owner is not None and not getattr(owner, "supports_time_budget", False):
+            name = getattr(owner, "name", type(owner).__name__)
+            raise ParameterError(f"{name} has no time budget (it ends on its work budget); use budget 'work'")
+    return budget
 
 
 class SolverSkipped(ValueError):
@@ -50,11 +72,17 @@ class Deadline:
 
     clock = staticmethod(time.perf_counter)
 
-    def __init__(self, time_limit: float | None, *, clock=None):
+    def __init__(self, time_limit: float | None, *, clock=None, budget: str = "work"):
         if clock is not None:
             self.clock = clock
         self.start = self.clock()
         self.time_limit = time_limit
+        self.budget = budget
+
+    @property
+    def time_budget(self) -> bool:
+        """The run is to keep searching until the time limit (``budget="time"``)."""
+        return self.budget == "time" and self.time_limit is not None
 
     def elapsed(self) -> float:
         return self.clock() - self.start
@@ -109,11 +137,15 @@ class Solver(Component):
         (used by the conformance kit).
     requires : tuple of str
         Modules that must import (:meth:`check_available`).
+    supports_time_budget : bool
+        The solver can run on a time budget (``solve(..., budget="time")``): it keeps searching
+        until the time limit instead of ending on its work budget.
     """
 
     kind: ClassVar[str] = "solver"
     exact: ClassVar[bool] = False
     reaches_small_optima: ClassVar[bool] = False
+    supports_time_budget: ClassVar[bool] = False
 
     # ------------------------------------------------------------------ skipping
 
@@ -147,7 +179,8 @@ class Solver(Component):
 
     # ------------------------------------------------------------------ solving
 
-    def solve(self, problem: IsingProblem, *, time_limit: float | None = None, seed: int | None = None) -> Result:
+    def solve(self, problem: IsingProblem, *, time_limit: float | None = None, seed: int | None = None,
+              budget: str | None = None) -> Result:
         """Minimise E(s) = sᵀQs + hᵀs + offset.
 
         Parameters
@@ -158,6 +191,11 @@ class Solver(Component):
             ``timeout`` when it is reached.
         seed : int, optional
             In [0, 2³²). Without one, a seed is drawn and recorded in ``info['seed']``.
+        budget : {"work", "time"}, optional
+            ``"work"`` (default): the run ends on the solver's work budget. ``"time"`` (needs a
+            time limit and ``supports_time_budget``): the solver searches until the time limit;
+            a run that found a solution and stopped at the limit is ``ok``, not ``timeout``.
+            Recorded in ``info['budget']``.
 
         Returns
         -------
@@ -170,6 +208,7 @@ class Solver(Component):
         """
         check_problem(problem)
         time_limit = check_time_limit(time_limit)
+        budget = check_budget(budget, time_limit, self)
         seed = resolve_seed(seed)
         skipped, reason = self.skip(problem)
         if not skipped and problem.is_sparse and not self.accepts_sparse:  # also when skip() is overridden
@@ -178,7 +217,7 @@ class Solver(Component):
             skipped, reason = self.skip_time_limit(problem, time_limit)
         if skipped:
             raise SolverSkipped(reason)
-        deadline = Deadline(time_limit)
+        deadline = Deadline(time_limit, budget=budget)
         if problem.n == 0:
             output = SolverOutput(np.zeros(0, np.int8), proven_optimal=True, lower_bound=problem.offset)
         else:
@@ -187,12 +226,15 @@ class Solver(Component):
         spins = np.asarray(output.spins)
         if spins.shape != (problem.n,):
             raise RuntimeError(f"{self.name}: _solve returned spins of shape {spins.shape}, expected ({problem.n},)")
-        info = {"seed": seed, **output.info}
+        info = {"seed": seed, **output.info, "budget": budget}
+        status = output.status
+        if budget == "time" and status == "timeout" and output.trace:
+            status = "ok"  # the budget was used, as planned
         return Result(
             spins=spins,
             energy=problem.energy(spins),
             wall_time=wall_time,
-            status=output.status,
+            status=status,
             proven_optimal=output.proven_optimal,
             lower_bound=output.lower_bound,
             trace=output.trace,

@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from solvers._params import check_time_limit
-from solvers.base import SolverSkipped, check_problem
+from solvers.base import SolverSkipped, check_budget, check_problem
 from solvers.component import display_label
 from solvers.problem import IsingProblem
 from solvers.result import Result
@@ -81,7 +81,7 @@ def _no_spins(status, wall_time, name, info) -> Result:
 
 
 def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed: int | None = None,
-        catch_errors: bool = True) -> Result:
+        catch_errors: bool = True, budget: str | None = None) -> Result:
     """Solve ``problem`` with ``solver`` and return a checked :class:`Result`.
 
     Parameters
@@ -94,6 +94,9 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
         When True, an exception from the solver becomes a ``status="error"`` result (message in
         ``info['error']``) and a declined problem a ``status="skipped"`` one (``info['reason']``);
         when False they propagate.
+    budget : {"work", "time"}, optional
+        Passed to ``solve`` when ``"time"`` (:data:`solvers.base.BUDGETS`; the solver must have
+        ``supports_time_budget``); recorded by the harness in ``info['budget']``.
 
     Returns
     -------
@@ -102,6 +105,7 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
     """
     check_problem(problem)
     time_limit = check_time_limit(time_limit)
+    budget = check_budget(budget, time_limit, solver if budget == "time" else None)
     name = display_label(solver)
     skip = getattr(solver, "skip", None)
     if problem.is_sparse and not getattr(solver, "accepts_sparse", False):
@@ -114,15 +118,16 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
         if skipped:
             if not catch_errors:
                 raise SolverSkipped(f"solver {name!r} skipped the problem: {reason}")
-            return _no_spins("skipped", 0.0, name, {"reason": reason})
+            return _no_spins("skipped", 0.0, name, {"reason": reason, "budget": budget})
     start = time.perf_counter()
     try:
-        claimed = solver.solve(problem, time_limit=time_limit, seed=seed)
+        extra = {"budget": budget} if budget == "time" else {}
+        claimed = solver.solve(problem, time_limit=time_limit, seed=seed, **extra)
     except Exception as exc:
         if not catch_errors:
             raise
         wall_time = time.perf_counter() - start
-        return _no_spins("error", wall_time, name, {"error": f"{type(exc).__name__}: {exc}"})
+        return _no_spins("error", wall_time, name, {"error": f"{type(exc).__name__}: {exc}", "budget": budget})
     wall_time = time.perf_counter() - start
 
     spins = np.asarray(getattr(claimed, "spins", None))
@@ -130,13 +135,14 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
         message = f"solver returned spins of shape {spins.shape} (expected ({problem.n},) of ±1)"
         if not catch_errors:
             raise RuntimeError(f"{name}: {message}")
-        return _no_spins("error", wall_time, name, {"error": message})
+        return _no_spins("error", wall_time, name, {"error": message, "budget": budget})
 
     spins = canonical_spins(problem, spins)
     energy = problem.energy(spins)
     info = dict(getattr(claimed, "info", {}) or {})
     info["solver_energy"] = float(getattr(claimed, "energy", math.nan))
     info["solver_wall_time"] = float(getattr(claimed, "wall_time", math.nan))
+    info["budget"] = budget  # what the harness asked for, whatever the solver says
     tol = recompute_tolerance(problem)
     if not abs(info["solver_energy"] - energy) <= tol:
         info["energy_mismatch"] = info["solver_energy"] - energy

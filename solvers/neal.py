@@ -33,6 +33,7 @@ n = 1 000 dense and minutes at 10⁴, outside any time limit.
 from __future__ import annotations
 
 import array
+import itertools
 import math
 
 import neal
@@ -67,6 +68,21 @@ HOT_UPDATE_RATE = 5e7
 #: Bytes of initial states (int8, reads × n) in one sampler call: bounds the memory of a call
 #: (its states, its output samples) whatever ``num_reads``.
 STATE_BYTES_PER_CALL = 2**26
+
+
+#: Bytes of initial states of one sampler call on a time budget (2²⁰: 4 194 reads at n = 250, 104
+#: at 10⁴): calls of that many reads until the limit, each interrupted between reads. Not larger:
+#: the compiled entry copies the states element by element (16 MB took 0.27 s at n = 250).
+TIME_BUDGET_CALL_BYTES = 2**20
+
+
+def _setup_seconds(read_ends) -> float | None:
+    """Seconds before the first read began: its end less the median read (from the read ends);
+    None with fewer than two reads."""
+    if len(read_ends) < 2:
+        return None
+    durations = np.diff(np.asarray(read_ends, dtype=np.float64))
+    return max(0.0, float(read_ends[0] - np.median(durations)))
 
 
 def reads_per_call(num_reads: int, n: int) -> list[int]:
@@ -172,9 +188,11 @@ class _ReadPacer:
 
     def __init__(self, deadline):
         self.deadline, self.start, self.reads = deadline, deadline.elapsed(), 0
+        self.read_ends = []  # seconds since the start of the run at the end of each read
 
     def __call__(self) -> bool:
         self.reads += 1
+        self.read_ends.append(self.deadline.elapsed())
         return self.out_of_time()
 
     def out_of_time(self) -> bool:
@@ -249,6 +267,7 @@ class NealSolver(SamplerSolver):
     name = "neal"
     requires = ("neal",)
     reaches_small_optima = True
+    supports_time_budget = True
 
     def __init__(self, *, num_reads: int = 100, num_sweeps: int = 1000, beta_range: tuple | None = None,
                  max_sweep_work: float | None = SWEEP_WORK):
@@ -305,17 +324,34 @@ class NealSolver(SamplerSolver):
         return self._anneal(call, problem, seed=seed, deadline=deadline)
 
     def _anneal(self, call, problem, *, seed, deadline):
-        """The reads in :func:`reads_per_call` calls of ``call(size, seed, states, interrupt)``."""
+        """The reads in :func:`reads_per_call` calls of ``call(size, seed, states, interrupt)``.
+
+        On a time budget the calls go on until the time limit, each of :data:`TIME_BUDGET_CALL_BYTES`
+        of initial states (one call, so one model conversion, on most problems); every read is then
+        a chunk of its own, timed at its end by the ``interrupt_function``, so the trace has the
+        time of every improving read.
+        """
         pacer = _ReadPacer(deadline)
         interrupt = pacer if deadline.time_limit is not None else None
+        if deadline.time_budget:
+            per_call = max(1, TIME_BUDGET_CALL_BYTES // max(problem.n, 1))
+            sizes = (per_call for _ in itertools.count())
+        else:
+            sizes = reads_per_call(self.num_reads, problem.n)
         blocks, chunks = [], []
-        for number, size in enumerate(reads_per_call(self.num_reads, problem.n)):
-            if pacer.out_of_time():
+        for number, size in enumerate(sizes):
+            if pacer.out_of_time() or (deadline.time_budget and deadline.expired()):
                 break
             call_seed, rng = call_seeds(seed, number)
             states = (2 * rng.integers(0, 2, size=(size, problem.n), dtype=np.int8) - 1).astype(np.int8)
+            before = len(pacer.read_ends)
             blocks.append(np.asarray(call(size, call_seed, states, interrupt), dtype=np.int8))
             del states
+            if deadline.time_budget:
+                ends = pacer.read_ends[before : before + len(blocks[-1])]
+                ends += [deadline.elapsed()] * (len(blocks[-1]) - len(ends))
+                chunks += [(t, 1) for t in ends]
+                continue
             chunks.append((deadline.elapsed(), len(blocks[-1])))
             if len(blocks[-1]) < size:
                 break  # interrupted
@@ -338,6 +374,12 @@ class NealSolver(SamplerSolver):
         samples, chunks = self._anneal(call, problem, seed=seed, deadline=deadline)
         output = self._reads_output(problem, samples, chunks, build_seconds)
         output.info["path"] = "compiled"
+        return output
+
+    def _reads_output(self, problem, samples, chunks, bqm_seconds):
+        output = super()._reads_output(problem, samples, chunks, bqm_seconds)
+        if len(chunks) >= 2 and all(size == 1 for _, size in chunks):  # every read timed (a time budget)
+            output.info["setup_seconds"] = _setup_seconds([t for t, _ in chunks])  # couplings built and converted
         return output
 
     def build_seconds(self, problem) -> float:

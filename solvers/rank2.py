@@ -13,7 +13,9 @@ description:
 4. Improve the cut by one-flip local search.
 5. Perturb the best cut found so far, θ ← π·(1 − x*)/2 + ``perturbation``·π·U(−1, 1)ᵐ, and go
    back to 2; after ``max_failures`` consecutive perturbations that give no better cut (the
-   paper's N), restart from a new random θ while ``restarts`` and the time limit allow.
+   paper's N), restart from a new random θ while ``restarts`` and the time limit allow; on a
+   time budget (``solve(..., budget="time")``) ``restarts`` is ignored and the restarts go on
+   until the time limit.
    (Perturbing the best cut rather than the last minimiser reached the bqp250 best-known values
    several times faster, and on bqp250.5, where the other never did within 3 s.)
 
@@ -22,6 +24,8 @@ time limit is checked between kernel calls.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 
@@ -52,7 +56,8 @@ class Rank2Solver(Solver):
     Parameters
     ----------
     restarts : int
-        Independent random starts (each runs until ``max_failures`` perturbations fail).
+        Independent random starts (each runs until ``max_failures`` perturbations fail): the
+        work budget. On a time budget the restarts go on until the time limit.
     max_failures : int
         Consecutive perturbations without a better cut before a restart ends (the paper's N).
     perturbation : float
@@ -67,6 +72,7 @@ class Rank2Solver(Solver):
 
     name = "rank2"
     reaches_small_optima = True
+    supports_time_budget = True
 
     def __init__(self, *, restarts: int = 10, max_failures: int = 10, perturbation: float = 0.5,
                  max_sweeps: int = 100, rtol: float = 1e-4, local_search: bool = True):
@@ -117,7 +123,8 @@ class Rank2Solver(Solver):
         status = "ok"
         cut_seconds = float(m) ** 2 / CUT_RATE  # a priori until a cut is measured
         measured = []
-        for restart in range(self.restarts):
+        restarts = itertools.count() if deadline.time_budget else range(self.restarts)
+        for restart in restarts:
             theta = rng.uniform(0.0, 2.0 * np.pi, m)
             failures = 0
             while failures <= self.max_failures:

@@ -97,9 +97,21 @@ def test_steepest_descent_reads_do_not_depend_on_the_chunking(monkeypatch):
     assert np.array_equal(chunked.spins, untimed.spins)
 
 
-def test_tabu_budget_is_deterministic_and_the_time_limit_reaches_timeout(monkeypatch):
-    from dwave.samplers import TabuSampler
+def _spy_tabu_search(monkeypatch):
+    """Every ``TabuSearch`` call's positional arguments, in order."""
+    import solvers.tabu
 
+    real, seen = solvers.tabu._tabu_search(), []
+
+    def spy(*args):
+        seen.append(args)
+        return real(*args)
+
+    monkeypatch.setattr(solvers.tabu, "_tabu_search", lambda: spy)
+    return seen
+
+
+def test_tabu_budget_is_deterministic_and_the_time_limit_reaches_timeout(monkeypatch):
     from solvers.tabu import TabuSolver
 
     problem = random_problem(14, seed=9)
@@ -109,21 +121,60 @@ def test_tabu_budget_is_deterministic_and_the_time_limit_reaches_timeout(monkeyp
     assert first.info["read_energies"] == second.info["read_energies"] and first.status == "ok"
     assert first.info["chunks"] == 6 and first.info["reads_done"] == 6  # one call per read
     assert first.energy == pytest.approx(brute_force(problem)[0])
-    seen = []
-    original = TabuSampler.sample
-
-    def spy(self, bqm, **kwargs):
-        seen.append(kwargs)
-        return original(self, bqm, **kwargs)
-
-    monkeypatch.setattr(TabuSampler, "sample", spy)
+    seen = _spy_tabu_search(monkeypatch)  # (Q, start, tenure, timeout, num_restarts, seed, ...)
     solver.solve(problem, time_limit=3.0, seed=11)
-    assert len(seen) == 6 and 1 <= seen[0]["timeout"] <= 500 and seen[0]["num_restarts"] == 2  # 3 s over 6 reads
-    assert all(1 <= call["timeout"] <= 3000 for call in seen)  # later reads share what earlier ones left
+    assert len(seen) == 6 and 1 <= seen[0][3] <= 500 and seen[0][4] == 2  # 3 s over 6 reads
+    assert all(1 <= call[3] <= 3000 for call in seen)  # later reads share what earlier ones left
     solver.solve(problem, seed=11)
-    assert seen[-1]["timeout"] is None
+    assert seen[-1][3] == -1  # no timeout
     TabuSolver(timeout=40).solve(problem, time_limit=30.0, seed=0)
-    assert seen[-1]["timeout"] == 40
+    assert seen[-1][3] == 40
+
+
+def test_tabu_reads_are_tabu_samplers_reads():
+    """The compiled search fed :func:`tabu_qubo` makes the reads ``TabuSampler`` makes from the BQM
+    with the same starts and seeds (an integer problem: both QUBO matrices are exact)."""
+    from dwave.samplers import TabuSampler
+
+    from solvers.dimod_sampling import random_states
+    from solvers.formats import problem_to_bqm
+    from solvers.problem import IsingProblem
+
+    rng = np.random.default_rng(3)
+    J = np.triu(rng.integers(-4, 5, size=(16, 16)).astype(float), 1)
+    problem = IsingProblem(J + J.T, rng.integers(-3, 4, size=16).astype(float))
+    solver = TabuSolver(num_reads=4, num_restarts=1, coefficient_z_first=20, lower_bound_z=300)
+    ours = solver.solve(problem, seed=5)
+    bqm = problem_to_bqm(problem)
+    bqm.change_vartype(dimod.BINARY, inplace=True)
+    starts = (random_states(5, 4, 16) + 1) // 2
+    seeds = np.random.default_rng([5, 3]).integers(0, 2**31, size=4)
+    theirs = []
+    for start, seed in zip(starts, seeds):
+        sampleset = TabuSampler().sample(bqm, initial_states=(start[None, :], range(16)), seed=int(seed),
+                                         num_restarts=1, coefficient_z_first=20, lower_bound_z=300)
+        theirs.append(problem.energy(2 * np.array([sampleset.first.sample[v] for v in range(16)]) - 1))
+    assert ours.info["read_energies"] == pytest.approx(theirs)
+
+
+def test_tabu_qubo_is_the_binary_form():
+    """xᵀBx = E(2x − 1) − E(−1) for every x (brute force), dense and sparse."""
+    import itertools
+
+    import scipy.sparse
+
+    from solvers.problem import IsingProblem
+    from solvers.tabu import tabu_qubo
+
+    problem = random_problem(7, seed=2)
+    problem = IsingProblem(problem.Q, np.linspace(-1.0, 1.0, 7), 0.5)
+    for each in (problem, IsingProblem(scipy.sparse.csr_matrix(problem.Q), problem.h, 0.5)):
+        B = tabu_qubo(each)
+        assert np.allclose(B, B.T)
+        base = problem.energy(-np.ones(7))
+        for bits in itertools.product((0, 1), repeat=7):
+            x = np.array(bits, dtype=float)
+            assert x @ B @ x == pytest.approx(problem.energy(2 * x - 1) - base, abs=1e-9)
 
 
 def test_time_limit_spent_on_the_bqm_returns_a_timeout(monkeypatch):
@@ -216,19 +267,18 @@ def test_tabu_time_limit_keeps_the_untimed_reads(monkeypatch):
     assert timed.info["read_energies"] == untimed.info["read_energies"][:done]
 
 
-def test_tabu_converts_its_qubo_once_per_solve(monkeypatch):
-    from dwave.samplers import TabuSampler
-
+def test_tabu_builds_its_qubo_once_per_solve(monkeypatch):
+    import solvers.tabu
     from solvers.tabu import TabuSolver
 
     calls = []
-    original = TabuSampler._bqm_to_tabu_qubo
+    original = solvers.tabu.tabu_qubo
 
-    def counting(bqm):
+    def counting(problem):
         calls.append(1)
-        return original(bqm)
+        return original(problem)
 
-    monkeypatch.setattr(TabuSampler, "_bqm_to_tabu_qubo", staticmethod(counting))
+    monkeypatch.setattr(solvers.tabu, "tabu_qubo", counting)
     TabuSolver(num_reads=5, num_restarts=1, lower_bound_z=200).solve(random_problem(12, seed=1), seed=0)
     assert len(calls) == 1
 
@@ -263,10 +313,13 @@ def test_setup_that_cannot_fit_is_a_time_limit_skip(monkeypatch):
     assert tabu.skip_time_limit(problem, 1e-4)[0] and descent.skip_time_limit(problem, 1e-4)[0]
     import solvers.neal as neal_module
 
-    monkeypatch.setattr(sampling, "BQM_BUILD_RATE", 1e3)  # 10 s for this BQM
+    import solvers.tabu as tabu_module
+
+    monkeypatch.setattr(tabu_module, "TABU_QUBO_RATE", 1e3)  # 10 s for tabu's dense QUBO (it builds no BQM)
     skipped, reason = tabu.skip_time_limit(problem, 5.0)
     assert skipped and "model build (~10 s)" in reason and "time limit of 5 s" in reason
     assert not tabu.skip_time_limit(problem, 20.0)[0]
+    monkeypatch.setattr(sampling, "BQM_BUILD_RATE", 1e3)  # 10 s for this BQM
     monkeypatch.setattr(neal_module, "COUPLING_BUILD_RATE", 495.0)  # neal builds no BQM: 10 s for its vectors
     assert neal.skip_time_limit(problem, 5.0)[0] and not neal.skip_time_limit(problem, 20.0)[0]
     result = run(neal, problem, time_limit=5.0, seed=0)
