@@ -201,7 +201,8 @@ class SamplerSolver(Solver):
     ``_sampler()`` returns the sampler, ``_sample_kwargs(problem, deadline)`` the keywords of
     each call (without ``num_reads`` and the seed) and ``_num_reads()`` the total reads (None if
     the sampler has no ``num_reads``); ``_sample(...)`` may replace the chunked sampling
-    (neal samples in one interruptible call). The BQM is built once per solve, inside the time
+    (neal samples in one interruptible call) and may return (samples, chunks, energies) when it
+    computed the reads' energies from the problem as they came. The BQM is built once per solve, inside the time
     limit; ``skip`` declines a problem whose BQM (plus ``_sampler_bytes``) would not fit in
     memory. ``info`` gets ``read_energies`` (every read, recomputed from the problem),
     ``reads_done``, ``chunks`` and ``timing`` (``bqm_seconds``: wall clock, kept apart so
@@ -278,8 +279,8 @@ class SamplerSolver(Solver):
         bqm_seconds = deadline.elapsed()
         if deadline.expired():
             return self._built_too_late(problem, bqm_seconds, "the time limit ended while the BQM was built")
-        samples, chunks = self._sample(sampler, bqm, problem, seed=seed, deadline=deadline)
-        return self._reads_output(problem, samples, chunks, bqm_seconds)
+        samples, chunks, *energies = self._sample(sampler, bqm, problem, seed=seed, deadline=deadline)
+        return self._reads_output(problem, samples, chunks, bqm_seconds, *energies)
 
     @staticmethod
     def _built_too_late(problem: IsingProblem, bqm_seconds: float, reason: str) -> SolverOutput:
@@ -287,14 +288,15 @@ class SamplerSolver(Solver):
                 "reason": reason}
         return SolverOutput(np.ones(problem.n, np.int8), "timeout", False, None, [], info)
 
-    def _reads_output(self, problem: IsingProblem, samples, chunks, bqm_seconds: float) -> SolverOutput:
-        """The best read, every read's energy (recomputed), the trace per chunk of reads."""
+    def _reads_output(self, problem: IsingProblem, samples, chunks, bqm_seconds: float, energies=None) -> SolverOutput:
+        """The best read, every read's energy (recomputed from the problem unless ``energies``, the
+        (m,) energies computed by ``_sample`` as the reads came), the trace per chunk of reads."""
         num_reads = self._num_reads()
         if len(samples) == 0:
             info = {"read_energies": [], "reads_done": 0, "chunks": len(chunks), "timing": {"bqm_seconds": bqm_seconds},
                     "reason": "the time limit ends before one read is expected to finish"}
             return SolverOutput(np.ones(problem.n, np.int8), "timeout", False, None, [], info)
-        energies = problem.energies(samples)  # (m,)
+        energies = problem.energies(samples) if energies is None else np.asarray(energies, dtype=np.float64)  # (m,)
         best = canonical_minimizer(problem, samples, energies)
         trace, start, best_so_far = [], 0, math.inf
         for end_time, size in chunks:
@@ -310,8 +312,9 @@ class SamplerSolver(Solver):
         return SolverOutput(samples[best], status, False, None, trace, info)
 
 
-def random_states(seed: int, num_reads: int, n: int) -> np.ndarray:
-    """(num_reads, n) int8 of ±1, read k's start; the same rows whatever the chunking."""
+def random_states(seed: int, num_reads: int, n: int, round_number: int = 0) -> np.ndarray:
+    """(num_reads, n) int8 of ±1, read k's start; the same rows whatever the chunking.
+    ``round_number`` > 0: the starts of a later round of reads (a time budget), another stream."""
     require_memory(float(num_reads) * n, f"{num_reads} initial states of {n} spins")
-    rng = np.random.default_rng([seed, 1])  # a stream apart from the one seeding the calls
+    rng = np.random.default_rng([seed, 1] + ([round_number] if round_number else []))  # apart from the calls' seeds
     return (2 * rng.integers(0, 2, size=(num_reads, n), dtype=np.int8) - 1).astype(np.int8)

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
+
+import numpy as np
+
 from solvers._params import check_bool, check_int
 from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, random_states, sample_in_chunks
 
@@ -17,7 +21,8 @@ class SteepestDescentSolver(SamplerSolver):
     """dwave-samplers' ``SteepestDescentSolver``: greedy descent from random starts.
 
     The starts are drawn from the seed up front (descent itself is deterministic), so the reads
-    are the same whatever the time limit's chunking.
+    are the same whatever the time limit's chunking. On a time budget, rounds of ``num_reads``
+    descents (fresh starts each round) go on until the time limit.
 
     Parameters
     ----------
@@ -29,6 +34,7 @@ class SteepestDescentSolver(SamplerSolver):
 
     name = "steepest-descent"
     requires = ("dwave.samplers",)
+    supports_time_budget = True
 
     def __init__(self, *, num_reads: int = 100, large_sparse_opt: bool = False):
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
@@ -56,10 +62,24 @@ class SteepestDescentSolver(SamplerSolver):
         return self.prior_cost(problem)[1]
 
     def _sample(self, sampler, bqm, problem, *, seed, deadline):
-        states = random_states(seed, self.num_reads, problem.n)
-        return sample_in_chunks(sampler, bqm, n=problem.n, num_reads=self.num_reads, deadline=deadline, seed=seed,
-                                seed_parameter=None, initial_states=states, prior_cost=self.prior_cost(problem),
-                                **self._sample_kwargs(problem, deadline))
+        """The reads; on a time budget, rounds of reads until the limit, each round's energies
+        computed from the problem inside the limit (descents are cheap: 12 700 reads at n = 250
+        in 2 s, whose energies took 0.55 s more at the end)."""
+        blocks, chunks, energies = [], [], []
+        for round_number in itertools.count():
+            states = random_states(seed, self.num_reads, problem.n, round_number)
+            samples, round_chunks = sample_in_chunks(
+                sampler, bqm, n=problem.n, num_reads=self.num_reads, deadline=deadline, seed=seed,
+                seed_parameter=None, initial_states=states, prior_cost=self.prior_cost(problem),
+                **self._sample_kwargs(problem, deadline))
+            blocks.append(samples)
+            chunks += round_chunks
+            if not deadline.time_budget:
+                return samples, chunks
+            energies.append(problem.energies(samples))
+            if len(samples) < self.num_reads or deadline.expired():
+                break
+        return np.concatenate(blocks), chunks, np.concatenate(energies)
 
 
 # --------------------------------------------------------------------------- solver -> sampler
