@@ -92,8 +92,9 @@ def test_summary_csv_matches_scoring(report):
     rows = _read_csv(os.path.join(out, "tables", "summary.csv"))
     assert [r["family"] for r in rows] == [e["family"] for e in expected]
     assert [r["solver"] for r in rows] == [e["solver"] for e in expected]
+    assert [r["budget"] for r in rows] == [e["budget"] for e in expected] == ["work"] * len(rows)
     for row, exp in zip(rows, expected):
-        for key in scoring.SUMMARY_COLUMNS[2:]:
+        for key in scoring.SUMMARY_COLUMNS[3:]:
             got = float(row[key]) if row[key] != "" else math.nan
             want = float(exp[key])
             assert (math.isnan(got) and math.isnan(want)) or got == want, (key, got, want)

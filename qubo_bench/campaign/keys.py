@@ -40,10 +40,14 @@ def instance_key(problem, instance) -> str:
     return hashlib.sha256("|".join(parts).encode()).hexdigest()
 
 
-def run_key(instance_key: str, kind: str, solver_name: str, params: dict, seed: int, time_limit: float) -> str:
-    """Key of one run: a hash of the instance content, the solver, its parameters and the seed."""
-    text = canonical_json({
-        "instance": instance_key, "kind": kind, "solver": solver_name, "params": params,
-        "seed": seed, "time_limit": time_limit,
-    })
+def run_key(instance_key: str, kind: str, solver_name: str, params: dict, seed: int, time_limit: float,
+            budget: str = "work") -> str:
+    """Key of one run: a hash of the instance content, the solver, its parameters, the seed and the
+    time limit, and the budget when it is a time budget (work-budget keys are those of before
+    budgets had a kind, so stores written then resume)."""
+    fields = {"instance": instance_key, "kind": kind, "solver": solver_name, "params": params,
+              "seed": seed, "time_limit": time_limit}
+    if budget != "work":
+        fields["budget"] = budget
+    text = canonical_json(fields)
     return hashlib.sha256(text.encode()).hexdigest()

@@ -34,7 +34,8 @@ def plan_runs(campaign: Campaign, prepared: list) -> list:
                     reason = f"the orienter takes dimension {list(dims)}, not {inst.dim}"
             for seed in spec.seeds:
                 task = {
-                    "run_key": run_key(inst.key, spec.kind, spec.name, spec.key_params, seed, spec.time_limit),
+                    "run_key": run_key(inst.key, spec.kind, spec.name, spec.key_params, seed, spec.time_limit,
+                                       spec.budget),
                     "campaign": campaign.name,
                     "instance_key": inst.key,
                     "instance": inst.spec.label,
@@ -48,6 +49,7 @@ def plan_runs(campaign: Campaign, prepared: list) -> list:
                     "key_params": spec.key_params,
                     "seed": seed,
                     "time_limit": spec.time_limit,
+                    "budget": spec.budget,
                     "hard_limit": spec.hard_limit,
                     "warmup": campaign.warmup,
                 }

@@ -215,7 +215,7 @@ class Sandbox:
         return row
 
 
-def run_sandboxed(problem, solver_name: str, params: dict | None = None, *, seed=None, time_limit=None,
+def run_sandboxed(problem, solver_name: str, params: dict | None = None, *, seed=None, time_limit=None, budget=None,
                   hard_limit=None, setup_limit: float = DEFAULT_SETUP_LIMIT, warmup: bool = False) -> dict:
     """Solve ``problem`` once in a fresh worker process, as a campaign run would be.
 
@@ -233,6 +233,8 @@ def run_sandboxed(problem, solver_name: str, params: dict | None = None, *, seed
     seed : int, optional
     time_limit : float, optional
         Seconds given to the solver (it should stop by itself).
+    budget : {"work", "time"}, optional
+        The kind of budget (:data:`solvers.base.BUDGETS`; default work).
     hard_limit : float, optional
         Wall-clock seconds after the solver starts at which its process is killed; None waits
         for ever.
@@ -250,7 +252,7 @@ def run_sandboxed(problem, solver_name: str, params: dict | None = None, *, seed
         dead worker status ``error``, without ``result``.
     """
     task = {"instance_key": "run_sandboxed", "kind": "solver", "solver_name": solver_name,
-            "params": dict(params or {}), "seed": seed, "time_limit": time_limit, "hard_limit": hard_limit,
+            "params": dict(params or {}), "seed": seed, "time_limit": time_limit, "budget": budget, "hard_limit": hard_limit,
             "warmup": warmup, "raw_result": True}
     payload = {"instance_key": "run_sandboxed", "problem": problem, "instance": None, "patches": None}
     sandbox = Sandbox(setup_limit=setup_limit)

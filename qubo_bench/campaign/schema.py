@@ -22,6 +22,7 @@ from qubo_bench.campaign.spec import (INSTANCE_SEED_BOUND, RANDOM_ISING, SOLVER_
                                       SolverSpec)
 from qubo_bench.campaign.toml_locations import ErrorContext
 from qubo_bench.errors import InputError
+from solvers.base import BUDGETS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -32,7 +33,12 @@ __all__ = [
     "load_campaign",
     "parse_campaign",
     "format_label",
+    "TIME_BUDGET_SUFFIX",
 ]
+
+#: Appended to the label of a solver entry on a time budget (``rank2/time``), so that the same
+#: solver on both budgets has two labels, and the kind of budget shows wherever the label does.
+TIME_BUDGET_SUFFIX = "/time"
 
 _CAMPAIGN_KEYS = {
     "name": str, "time_limit": float, "hard_limit": float, "setup_limit": float, "repetitions": int,
@@ -47,6 +53,7 @@ _INSTANCE_KEYS = {
 _SOLVER_KEYS = {
     "name": str, "params": dict, "grid": dict, "repetitions": int, "seeds": list, "time_limit": float,
     "hard_limit": float, "max_n": int, "min_n": int, "families": list, "dims": list, "label": str,
+    "budget": str,
 }
 _TOP_KEYS = {"campaign": dict, "assembly": dict, "instances": list, "solvers": list, "orienters": list}
 _RANDOM_ISING_PARAMS = {"n", "density", "field"}
@@ -216,6 +223,11 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
         for key in ("max_n", "min_n"):
             if key in entry and entry[key] < 0:
                 raise ctx.error(f"must be non-negative, got {entry[key]}", table, index, key)
+        budget = entry.get("budget", "work")
+        if budget not in BUDGETS:
+            raise ctx.error(f"must be one of {', '.join(map(repr, BUDGETS))}, got {budget!r}", table, index, "budget")
+        if kind == "orienter" and "budget" in entry:
+            raise ctx.error("only applies to [[solvers]] (orienters have no budget)", table, index, "budget")
         points = expand_grid(ctx, entry.get("params", {}), entry.get("grid", {}), table, index)
         for params in points:
             try:
@@ -223,6 +235,9 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
             except (InputError, ValueError, TypeError) as exc:
                 key = "params" if ("parameter" in str(exc) and params) else "name"
                 raise ctx.error(str(exc), table, index, key) from None
+            if budget == "time" and not getattr(solver, "supports_time_budget", False):
+                raise ctx.error(f"{entry['name']} has no time budget (it ends on its work budget); "
+                                "remove budget or set it to 'work'", table, index, "budget")
             get_params = getattr(solver, "get_params", None)
             key_params = json.loads(canonical_json(get_params() if callable(get_params) else params))
             if len(points) == 1 and "label" in entry:
@@ -231,8 +246,10 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
                 label = solver.label
             else:
                 label = format_label(entry["name"], params)
+            if budget == "time" and not (len(points) == 1 and "label" in entry):
+                label += TIME_BUDGET_SUFFIX
             specs.append(SolverSpec(kind, entry["name"], params, label, key_params, seeds, time_limit, hard_limit,
-                                    entry.get("max_n"), entry.get("min_n"), families, dims))
+                                    entry.get("max_n"), entry.get("min_n"), families, dims, budget))
     return specs
 
 

@@ -64,6 +64,10 @@ class SolverSpec:
         Wall-clock seconds after which the run's process is killed (status ``timeout``).
     max_n, min_n : int or None
         Skip rules on the number of variables.
+    budget : {"work", "time"}
+        ``work`` (default): the run ends on the solver's work budget, ``time_limit`` is a
+        safety net and the outcome does not depend on the load. ``time``: the solver searches
+        until ``time_limit`` (:data:`solvers.base.BUDGETS`).
     families, dims : tuple or None
         Skip rules: run only on these families / dimensions.
     """
@@ -80,6 +84,7 @@ class SolverSpec:
     min_n: int | None = None
     families: tuple | None = None
     dims: tuple | None = None
+    budget: str = "work"
 
     def skip_reason(self, *, n: int, family: str, dim: int | None) -> str | None:
         """Why this solver does not run on an instance, or None when it does."""

@@ -107,7 +107,8 @@ def execute_task(task: dict, payload: dict, solver) -> dict:
     Parameters
     ----------
     task : dict
-        ``kind``, ``seed``, ``time_limit`` (see :class:`~qubo_bench.campaign.sandbox.Sandbox`).
+        ``kind``, ``seed``, ``time_limit``, optionally ``budget`` (see
+        :class:`~qubo_bench.campaign.sandbox.Sandbox`).
     payload : dict
         :meth:`~qubo_bench.campaign.prepared.PreparedInstance.payload`.
     solver
@@ -116,7 +117,8 @@ def execute_task(task: dict, payload: dict, solver) -> dict:
     if task["kind"] == "solver":
         from solvers.harness import run
 
-        result = run(solver, payload["problem"], time_limit=task["time_limit"], seed=task["seed"])
+        result = run(solver, payload["problem"], time_limit=task["time_limit"], seed=task["seed"],
+                     budget=task.get("budget"))
         row = result_columns(result)
         if task.get("raw_result"):  # run_sandboxed: the caller wants the harness's Result itself
             row["result"] = result

@@ -22,6 +22,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--param", action="append", default=[], metavar="K=V",
                         help="solver parameter, repeatable (numbers, true/false, none, a,b for pairs)")
     parser.add_argument("--time-limit", type=float, default=None, metavar="T", help="seconds")
+    parser.add_argument("--budget", choices=("work", "time"), default=None,
+                        help="time: a heuristic searches until --time-limit (more restarts, more reads), and "
+                        "reaching it is status ok; work: the run ends on the solver's work budget, the same "
+                        "for a seed under any load (default: time with --time-limit for solvers that have a "
+                        "time budget, else work)")
     parser.add_argument("--hard-limit", type=float, default=None, metavar="H",
                         help="wall-clock seconds after which the solver's process is killed "
                         "(default 2T + 10 with --time-limit T, else none)")
@@ -77,6 +82,9 @@ def _text(problem, result) -> str:
     if result.lower_bound is not None:
         lines.append(f"lower bound {result.lower_bound!r} (gap to the bound {result.bound_gap:.6g})")
     lines.append(f"wall time   {result.wall_time:.4f} s")
+    budget = result.info.get("budget", "work")
+    lines.append("budget      " + ("time (searched until the time limit)" if budget == "time"
+                                   else "work (ends on the solver's work budget)"))
     if "degeneracy" in result.info and result.info["degeneracy"] is not None:
         lines.append(f"degeneracy  {result.info['degeneracy']}")
     if result.spins.size <= _MAX_SPINS_SHOWN:
@@ -106,6 +114,13 @@ def run(args) -> int:
     if hard_limit is not None and time_limit is not None and hard_limit < time_limit:
         raise InputError(f"--hard-limit {hard_limit:g} is below --time-limit {time_limit:g}")
     solver = build_solver("solver", args.solver, params)  # unknown names, bad parameters: fail here, at once
+    budget = args.budget
+    if budget is None:
+        budget = "time" if time_limit is not None and getattr(solver, "supports_time_budget", False) else "work"
+    if budget == "time" and time_limit is None:
+        raise InputError("--budget time needs --time-limit")
+    if budget == "time" and not getattr(solver, "supports_time_budget", False):
+        raise InputError(f"solver {args.solver!r} has no time budget (it ends on its work budget); use --budget work")
     problem = load_problem(args.problem, index=args.index, method=args.method, eps=args.eps)
     skipped, reason = solver.skip(problem)
     if not skipped and time_limit is not None and hasattr(solver, "skip_time_limit"):
@@ -114,7 +129,7 @@ def run(args) -> int:
         raise InputError(f"solver {args.solver!r} cannot solve this problem: {reason}")
     # The solver runs in a worker process: a hang is killed at the hard limit, a crash cannot
     # take this process with it.
-    outcome = run_sandboxed(problem, args.solver, params, seed=args.seed, time_limit=time_limit,
+    outcome = run_sandboxed(problem, args.solver, params, seed=args.seed, time_limit=time_limit, budget=budget,
                             hard_limit=hard_limit, setup_limit=setup_limit)
     result = outcome.get("result")
     if result is None:

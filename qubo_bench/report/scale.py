@@ -9,10 +9,11 @@ nothing here reads a file or draws (:mod:`qubo_bench.report.scale_section` write
   scale (:func:`nominal_size`): n = 939 and n = 1 000 are both "1000".
 - The **reference** E* of an instance is :func:`qubo_bench.scoring.reference_optima`'s: the best
   energy any solver found, or a proven optimum where one exists.
-- A run is **within x** of E* at time t when its best energy so far, read from its trace
+- A run is **within x** of E* at search time t when its best energy so far, read from its trace
   ``[(seconds, energy), ...]``, has :func:`qubo_bench.scoring.relative_gap` ≤ x (the gap is relative
-  to |E*|, or to the energy scale when E* = 0). A trace energy below the run's recomputed final
-  energy is not believed: the final energy bounds it from below.
+  to |E*|, or to the energy scale when E* = 0): :func:`qubo_bench.scoring.time_to_target`, which
+  every report uses (the set-up a solver records is not counted; a trace energy below the run's
+  recomputed final energy is not believed).
 - Rows the campaign skipped by its own rules (routing an instance to another size's entry) are
   left out; a solver's own decline (``skip()``) counts as a run that never reaches any target.
 """
@@ -27,6 +28,7 @@ import numpy as np
 
 from qubo_bench.report.curves_data import Curve, Series
 from qubo_bench.scoring import relative_gap
+from qubo_bench.scoring.traces import time_to_target
 from qubo_bench.values import is_missing
 
 __all__ = [
@@ -75,31 +77,6 @@ def scale_runs(scored_runs, prefix: str = SCALE_CAMPAIGN_PREFIX) -> list:
     """QUBO solver runs of the scale campaigns, without the rows skipped by campaign rules."""
     return [r for r in scored_runs if str(r.get("campaign") or "").startswith(prefix)
             and r.get("kind", "solver") == "solver" and not is_rule_skip(r)]
-
-
-def time_to_target(run, target: float) -> float:
-    """Seconds until ``run`` was within ``target`` (a relative gap) of its instance's E*; inf if never.
-
-    Parameters
-    ----------
-    run : dict
-        A scored run record: ``status``, ``energy``, ``wall_time``, ``trace``, ``reference_energy``,
-        ``energy_scale``.
-    target : float
-        0 means reaching E* (within the scoring tolerance).
-    """
-    reference, scale = run.get("reference_energy"), run.get("energy_scale") or 1.0
-    final = run.get("energy")
-    if run.get("status") not in ("ok", "timeout") or final is None or not math.isfinite(final):
-        return math.inf
-    if reference is None or not math.isfinite(reference):
-        return math.inf
-    for t, energy in run.get("trace") or []:
-        if relative_gap(max(float(energy), final), reference, scale) <= target:
-            return float(t)
-    if relative_gap(final, reference, scale) <= target:
-        return float(run.get("wall_time") or 0.0)
-    return math.inf
 
 
 def time_to_target_curve(runs, size: int, target: float) -> Curve:

@@ -18,6 +18,7 @@ _INSTANCE_KEY_COLUMNS = (Column("instance", "instance", ""), Column("family", "f
 SUMMARY_HEADERS = {
     "family": Column("family", "family", ""),
     "solver": Column("solver", "solver", ""),
+    "budget": Column("budget", "budget", ""),
     "instances": Column("instances", "instances", "d"),
     "runs": Column("runs", "runs", "d"),
     "mean_gap": Column("mean_gap", "mean gap", ".3g"),
@@ -28,6 +29,13 @@ SUMMARY_HEADERS = {
     "accuracy_up_to_flip": Column("accuracy_up_to_flip", "GT acc. (up to flip)", ".3f"),
     "argmin_wrong": Column("argmin_wrong", "argmin E ≠ truth", ".2f"),
 }
+
+
+#: What the budget column means, under every table that has one.
+BUDGET_NOTE = ("budget: work = the run ended on the solver's work budget (reads, sweeps, restarts, deterministic "
+               "time; the same for a seed under any load), TTS99 = mean run time × ln(0.01)/ln(1 − P(success)); "
+               "time = the solver searched until its time limit, TTS99 = min over τ of τ·ln(0.01)/ln(1 − p(τ)) "
+               "with p(τ) the share of runs whose trace reached E* within search time τ (set-up not counted).")
 
 
 def summary(scored_runs, instances, optima, *, n_boot=200, seed=0) -> Table:
@@ -48,7 +56,7 @@ def summary(scored_runs, instances, optima, *, n_boot=200, seed=0) -> Table:
               "from the truth by more than a global flip.",
         columns=[SUMMARY_HEADERS[key] for key in scoring.SUMMARY_COLUMNS],
         rows=rows,
-        notes=["GT acc.: area-weighted (length-weighted in 2D) share of faces oriented as in the "
+        notes=[BUDGET_NOTE, "GT acc.: area-weighted (length-weighted in 2D) share of faces oriented as in the "
                "truth, global sign chosen by the winding number; up to flip: max(a, 1 − a). "
                "argmin E ≠ truth is a property of the family (the reference optimum against the "
                "truth), repeated on each of its rows. — marks a value that does not apply "
@@ -79,10 +87,12 @@ def per_solver_instance(pair_rows) -> Table:
     return Table(
         name="solver_instance",
         title="Per instance and solver: success probability, TTS99 with its 95 % bootstrap "
-              "interval, median time, proof rate and accuracy.",
+              "interval (from whole runs or from the traces, by the budget), time to E* from the traces, "
+              "set-up time, per-read success and TTS99 in reads, median time, proof rate and accuracy.",
         columns=[
             *_INSTANCE_KEY_COLUMNS,
             Column("solver", "solver", ""),
+            Column("budget", "budget", ""),
             Column("runs", "runs", "d"),
             Column("errors", "errors", "d"),
             Column("timeouts", "timeouts", "d"),
@@ -90,6 +100,11 @@ def per_solver_instance(pair_rows) -> Table:
             Column("tts99", "TTS99 [s]", ".3g", clock=True),
             Column("tts99_low", "TTS99 low [s]", ".3g", clock=True),
             Column("tts99_high", "TTS99 high [s]", ".3g", clock=True),
+            Column("tts_basis", "TTS99 from", ""),
+            Column("median_time_to_target", "median time to E* [s]", ".3g", clock=True),
+            Column("median_setup_time", "median set-up [s]", ".3g", clock=True),
+            Column("read_success_probability", "P(success) per read", ".2f"),
+            Column("tts99_reads", "TTS99 by reads [s]", ".3g", clock=True),
             Column("median_time", "median time [s]", ".3g", clock=True),
             Column("proof_rate", "proof rate", ".2f"),
             Column("mean_gap", "mean gap", ".3g"),
@@ -97,6 +112,9 @@ def per_solver_instance(pair_rows) -> Table:
             Column("accuracy_up_to_flip", "GT acc. (up to flip)", ".3f"),
         ],
         rows=pair_rows,
+        notes=[BUDGET_NOTE, "time to E*: search seconds until the run's trace reached E* (inf: never). TTS99 by "
+               "reads: per-read success counted over every read of the runs, a read costing the run's search time "
+               "over its reads (— for solvers that report no reads)."],
     )
 
 
@@ -189,6 +207,8 @@ def campaign_solvers(runs) -> Table:
             "name": group[0].get("solver_name") or label,
             "params": " | ".join(sorted(params)),
             "seeds": len({run.get("seed") for run in group}),
+            "budget": (", ".join(sorted({scoring.run_budget(run) for run in group}))
+                       if group[0].get("kind", "solver") == "solver" else "—"),
             "time_limit": _span(run.get("time_limit") for run in group),
             "runs": len(group),
             "statuses": ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())),
@@ -199,7 +219,7 @@ def campaign_solvers(runs) -> Table:
               "per run [s], and run statuses.",
         columns=[Column("solver", "label", ""), Column("kind", "kind", ""), Column("name", "solver", ""),
                  Column("params", "parameters", ""), Column("seeds", "seeds", "d"),
-                 Column("time_limit", "time limit [s]", ""), Column("runs", "runs", "d"),
+                 Column("budget", "budget", ""), Column("time_limit", "time limit [s]", ""), Column("runs", "runs", "d"),
                  Column("statuses", "statuses", "")],
         rows=rows,
     )

@@ -5,6 +5,8 @@ Everything here works on plain records (dicts, as stored one per run by
 job; this module re-exports every public name, so ``scoring.score_runs`` etc. keep working:
 
 - :mod:`.metrics`: per-run quantities (energy scale and tolerance, relative gap, success, TTS99);
+- :mod:`.traces`: time to target from the anytime traces (search time, set-up apart), the budget
+  of a run, and the TTS99 of time-budget runs from their traces;
 - :mod:`.truth`: ground-truth accuracy of one orientation;
 - :mod:`.aggregation`: reference optima and the tables across runs;
 - :mod:`.from_store`: the one function from a results store to scored rows (run, report, export);
@@ -13,11 +15,12 @@ job; this module re-exports every public name, so ``scoring.score_runs`` etc. ke
 Definitions are in each module's docstring and in MATH.md §8.
 """
 
-from qubo_bench.scoring import aggregation, from_store, metrics, text, truth
+from qubo_bench.scoring import aggregation, from_store, metrics, text, traces, truth
 from qubo_bench.scoring.aggregation import *  # noqa: F401,F403
 from qubo_bench.scoring.from_store import *  # noqa: F401,F403
 from qubo_bench.scoring.metrics import *  # noqa: F401,F403
 from qubo_bench.scoring.text import *  # noqa: F401,F403
+from qubo_bench.scoring.traces import *  # noqa: F401,F403
 from qubo_bench.scoring.truth import *  # noqa: F401,F403
 
-__all__ = [*aggregation.__all__, *from_store.__all__, *metrics.__all__, *text.__all__, *truth.__all__]
+__all__ = [*aggregation.__all__, *from_store.__all__, *metrics.__all__, *text.__all__, *traces.__all__, *truth.__all__]

@@ -22,6 +22,8 @@ from qubo_bench.scoring.metrics import (
     success_probability,
     time_to_solution,
 )
+from qubo_bench.scoring.traces import (bootstrap_trace_time_to_solution, run_budget, setup_time, time_to_target,
+                                       trace_time_to_solution)
 
 __all__ = ["Reference", "reference_optima", "score_runs", "instance_table", "solver_instance_table",
            "summary_table", "SUMMARY_COLUMNS", "accuracy_table"]
@@ -190,8 +192,22 @@ def instance_table(scored_runs, instances, optima) -> list:
     return rows
 
 
+def _group_budget(runs) -> str:
+    """``"time"``, ``"work"`` or ``"mixed"``: the budget of a group of runs."""
+    budgets = {run_budget(r) for r in runs}
+    return budgets.pop() if len(budgets) == 1 else "mixed"
+
+
 def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> list:
     """One row per (instance, solver): success probability, TTS99 with CI, median time, proofs.
+
+    ``budget`` says the runs' kind of budget (:func:`~qubo_bench.scoring.traces.run_budget`).
+    On a work budget TTS99 counts whole runs (:func:`time_to_solution` of the mean wall time); on
+    a time budget, where every run lasts its limit, it comes from the traces
+    (:func:`~qubo_bench.scoring.traces.trace_time_to_solution`, search time, set-up apart);
+    ``tts_basis`` says which (``runs`` or ``trace``). ``median_time_to_target`` (search seconds to
+    E* from the traces, inf when a run never got there) and ``median_setup_time`` are given for
+    both.
 
     For samplers that report every read's energy (``info["read_energies"]``, e.g. neal), the
     rows also give ``read_success_probability`` and ``tts99_reads`` (TTS99 counted in reads, each
@@ -212,7 +228,12 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
         times = np.array([float(r.get("wall_time") or 0.0) for r in valid])
         successes = np.array([bool(r.get("reached")) for r in valid])
         p = success_probability(successes)
-        if valid:
+        budget = _group_budget(valid or runs)
+        arrivals = np.array([time_to_target(r) for r in valid])
+        if valid and budget == "time":
+            tts = trace_time_to_solution(arrivals)
+            low, high = bootstrap_trace_time_to_solution(arrivals, n_boot=n_boot, seed=seed)
+        elif valid:
             tts = time_to_solution(float(times.mean()), p)
             low, high = bootstrap_time_to_solution(times, successes, n_boot=n_boot, seed=seed)
         else:
@@ -227,6 +248,7 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
             "n": first.get("n"),
             "solver": solver,
             "kind": first.get("kind", "solver"),
+            "budget": budget,
             "runs": len(runs),
             "errors": sum(r.get("status") == "error" for r in runs),
             "timeouts": sum(r.get("status") == "timeout" for r in runs),
@@ -234,6 +256,9 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
             "tts99": tts,
             "tts99_low": low,
             "tts99_high": high,
+            "tts_basis": "trace" if budget == "time" else "runs",
+            "median_time_to_target": float(np.median(arrivals)) if arrivals.size else math.nan,
+            "median_setup_time": _nanmedian([setup_time(r) for r in valid]),
             "median_time": _nanmedian([r.get("wall_time") for r in valid]),
             "proof_rate": success_probability([bool(r.get("proven_optimal")) for r in valid]),
             "mean_gap": _nanmean([r.get("gap") for r in valid]),
@@ -249,8 +274,9 @@ def _per_read_statistics(runs, reference, scale) -> tuple[float, float]:
     """Success probability per read and TTS99 by reads, for samplers that report every read.
 
     A run of a sampler such as neal is many independent reads; ``info["read_energies"]`` lists
-    their energies (as the solver reports them). With r reads per run and run time t, a read
-    costs t/r, so TTS99 = (t/r)·ln(0.01)/ln(1 − p_read). NaN when any run lacks read energies.
+    their energies (as the solver reports them). With r reads per run and run time t (less the
+    set-up the run recorded), a read costs t/r, so TTS99 = (t/r)·ln(0.01)/ln(1 − p_read). NaN
+    when any run lacks read energies.
     """
     if not runs or reference is None or not math.isfinite(reference):
         return math.nan, math.nan
@@ -260,14 +286,14 @@ def _per_read_statistics(runs, reference, scale) -> tuple[float, float]:
         if not energies or run.get("status") not in SOLUTION_STATUSES:
             return math.nan, math.nan
         successes += [reached_reference(float(e), reference, scale) for e in energies if e is not None]
-        per_read_times.append(float(run.get("wall_time") or 0.0) / len(energies))
+        per_read_times.append(max(0.0, float(run.get("wall_time") or 0.0) - setup_time(run)) / len(energies))
     p = success_probability(successes)
     return p, time_to_solution(float(np.mean(per_read_times)), p)
 
 
 #: Columns of :func:`summary_table`, in display order.
 SUMMARY_COLUMNS = (
-    "family", "solver", "instances", "runs", "mean_gap", "success_rate", "median_tts99",
+    "family", "solver", "budget", "instances", "runs", "mean_gap", "success_rate", "median_tts99",
     "proof_rate", "accuracy", "accuracy_up_to_flip", "argmin_wrong",
 )
 
@@ -275,8 +301,10 @@ SUMMARY_COLUMNS = (
 def summary_table(scored_runs, instances, optima, *, n_boot: int = 200, seed: int = 0) -> list:
     """The summary per family and solver.
 
-    Columns (:data:`SUMMARY_COLUMNS`): the mean gap over runs with a solution; the success rate
-    (share of runs that reached E*); the median over instances of TTS99; the proof rate; the mean
+    Columns (:data:`SUMMARY_COLUMNS`): the runs' budget (``work``, ``time``); the mean gap over
+    runs with a solution; the success rate (share of runs that reached E*); the median over
+    instances of TTS99 (run-based on a work budget, from the traces on a time budget: see
+    :func:`solver_instance_table`); the proof rate; the mean
     GT accuracy (global sign by the winding number) and up to a global flip; and
     ``argmin_wrong``, the share of the family's instances with ground truth whose reference
     optimum differs from the truth by more than a global flip (a property of the family, repeated
@@ -301,6 +329,7 @@ def summary_table(scored_runs, instances, optima, *, n_boot: int = 200, seed: in
         rows.append({
             "family": family,
             "solver": solver,
+            "budget": _group_budget(runs) if runs else pairs[0]["budget"],
             "instances": len(pairs),
             "runs": len(runs),
             "mean_gap": _nanmean([r.get("gap") for r in runs]),
