@@ -22,7 +22,7 @@ __all__ = ["EXPORT_COLUMNS", "export_rows", "export_results"]
 EXPORT_COLUMNS = (
     "instance", "family", "dim", "n", "solver", "kind", "solver_name", "params", "seed", "status",
     "message", "energy", "reference_energy", "reference_proven", "gap", "reached", "wall_time",
-    "time_limit", "proven_optimal", "lower_bound", "accuracy", "accuracy_up_to_flip", "truth_mismatch",
+    "time_limit", "budget", "setup_time", "time_to_target", "read_success_probability", "tts99_reads", "proven_optimal", "lower_bound", "accuracy", "accuracy_up_to_flip", "truth_mismatch",
     "instance_key", "run_key", "campaign", "environment_id", "finished_at", "spins", "trace", "info",
 )
 
@@ -43,6 +43,10 @@ def export_rows(db_path, *, references=None) -> list:
         ref = optima.get(run["instance_key"])
         row = {column: run.get(column) for column in EXPORT_COLUMNS}
         row["reference_proven"] = None if ref is None else ref.proven
+        if run.get("kind", "solver") == "solver":
+            row["budget"], row["setup_time"] = scoring.run_budget(run), scoring.setup_time(run)
+            row["time_to_target"] = scoring.time_to_target(run)
+            row["read_success_probability"], row["tts99_reads"] = scoring.run_read_statistics(run)
         rows.append(row)
     return rows
 

@@ -25,7 +25,7 @@ from qubo_bench.scoring.metrics import (
 from qubo_bench.scoring.traces import (bootstrap_trace_time_to_solution, run_budget, setup_time, time_to_target,
                                        trace_time_to_solution)
 
-__all__ = ["Reference", "reference_optima", "score_runs", "instance_table", "solver_instance_table",
+__all__ = ["Reference", "reference_optima", "score_runs", "instance_table", "solver_instance_table", "run_read_statistics",
            "summary_table", "SUMMARY_COLUMNS", "accuracy_table"]
 
 
@@ -268,6 +268,12 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
             "tts99_reads": read_tts,
         })
     return rows
+
+
+def run_read_statistics(run) -> tuple[float, float]:
+    """(success probability per read, TTS99 by reads) of one scored run, from its own reads
+    (:func:`_per_read_statistics`; NaN for runs that report no reads)."""
+    return _per_read_statistics([run], run.get("reference_energy"), run.get("energy_scale") or 1.0)
 
 
 def _per_read_statistics(runs, reference, scale) -> tuple[float, float]:
