@@ -39,7 +39,8 @@ import math
 import neal
 import numpy as np
 
-from solvers._params import ParameterError, check_float, check_int
+from solvers._anneal_kernel import anneal_dense
+from solvers._params import ParameterError, check_choice, check_float, check_int
 from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, num_couplings, repeat_samples
 from solvers.memory import require_memory
 
@@ -69,6 +70,17 @@ HOT_UPDATE_RATE = 5e7
 #: (its states, its output samples) whatever ``num_reads``.
 STATE_BYTES_PER_CALL = 2**26
 
+
+#: Stored couplings from which ``engine="auto"`` anneals a dense Q with the numba kernel
+#: (:mod:`solvers._anneal_kernel`) instead of neal's compiled annealer, whose per-call conversion
+#: of the couplings (:data:`KERNEL_CONVERSION_RATE`) then costs more than a few seconds: 10⁶ is
+#: n ≈ 1 400 dense (0.3 s of conversion); at n = 10⁴ it was 15 s per call, plus 5 s for
+#: :func:`coupling_vectors`, before the first sweep.
+NUMBA_MIN_COUPLINGS = 10**6
+
+#: Dense entries (n²) per second of the numba kernel's hot sweeps (every flip accepted, each
+#: updating n local fields), a priori for :meth:`NealSolver.first_read_seconds`.
+NUMBA_HOT_RATE = 2e8
 
 #: Bytes of initial states of one sampler call on a time budget (2²⁰: 4 194 reads at n = 250, 104
 #: at 10⁴): calls of that many reads until the limit, each interrupted between reads. Not larger:
@@ -262,6 +274,12 @@ class NealSolver(SamplerSolver):
     beta_range : (float, float), optional
         Inverse temperatures (hot, cold), 0 < hot < cold; default neal's rule on the problem's
         coefficients (:func:`default_beta_range`, vectorised).
+    engine : {"auto", "dwave", "numba"}
+        ``dwave``: neal's compiled annealer (its couplings converted at each call); ``numba``: our
+        kernel on the dense Q (:mod:`solvers._anneal_kernel`, the same schedule and Metropolis
+        rule, no set-up but the local fields; dense problems only); ``auto``: numba for dense
+        problems with at least :data:`NUMBA_MIN_COUPLINGS` couplings, dwave otherwise. Either
+        way the reads are a function of the seed (``info["path"]`` says which ran).
     """
 
     name = "neal"
@@ -270,7 +288,8 @@ class NealSolver(SamplerSolver):
     supports_time_budget = True
 
     def __init__(self, *, num_reads: int = 100, num_sweeps: int = 1000, beta_range: tuple | None = None,
-                 max_sweep_work: float | None = SWEEP_WORK):
+                 max_sweep_work: float | None = SWEEP_WORK, engine: str = "auto"):
+        self.engine = check_choice(self.name, "engine", engine, ("auto", "dwave", "numba"))
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
         self.num_sweeps = check_int(self.name, "num_sweeps", num_sweeps, minimum=1)
         self.max_sweep_work = check_float(self.name, "max_sweep_work", max_sweep_work, positive=True,
@@ -299,8 +318,28 @@ class NealSolver(SamplerSolver):
     def _sampler(self):
         return _PresetStartSampler()
 
+    def uses_numba(self, problem) -> bool:
+        """Whether :meth:`solve` anneals ``problem`` with the numba kernel (see ``engine``)."""
+        if self.engine == "auto":
+            return not problem.is_sparse and num_couplings(problem) >= NUMBA_MIN_COUPLINGS
+        return self.engine == "numba"
+
+    def skip(self, problem):
+        if self.engine == "numba" and problem.is_sparse:
+            return True, "neal's numba engine needs a dense Q; this problem is sparse (use engine='dwave')"
+        return super().skip(problem)
+
+    def warm_up(self) -> None:
+        Q, h = np.zeros((2, 2)), np.zeros(2)
+        for array in (Q, h):  # as IsingProblem holds them: numba compiles read-only arrays apart
+            array.flags.writeable = False
+        anneal_dense(Q, h, np.ones(2, np.int8), np.ones(1), np.uint64(0))
+
     def first_read_seconds(self, problem, time_limit: float) -> float:
-        """A read of :meth:`sweeps_for` sweeps, all hot, at :data:`HOT_UPDATE_RATE`."""
+        """A read of :meth:`sweeps_for` sweeps, all hot, at :data:`HOT_UPDATE_RATE` (numba:
+        n² per sweep at :data:`NUMBA_HOT_RATE`)."""
+        if self.uses_numba(problem):
+            return self.sweeps_for(problem, time_limit) * float(problem.n) ** 2 / NUMBA_HOT_RATE
         return self.sweeps_for(problem, time_limit) * num_couplings(problem) / HOT_UPDATE_RATE
 
     def _sampler_bytes(self, problem) -> float:
@@ -382,17 +421,51 @@ class NealSolver(SamplerSolver):
             output.info["setup_seconds"] = _setup_seconds([t for t, _ in chunks])  # couplings built and converted
         return output
 
+    def _solve_numba(self, problem, *, seed, deadline):
+        """The reads through :func:`solvers._anneal_kernel.anneal_dense` on the dense Q.
+
+        Read k's start and kernel seed come from ``numpy.random.default_rng([seed, 5])`` in read
+        order, so the reads of a time-limited run are the first reads of the untimed one; under
+        a time limit no read starts that is not expected to end in time (the mean read so far);
+        on a time budget the reads go on until the limit.
+        """
+        kwargs = self._sample_kwargs(problem, deadline)
+        schedule = beta_schedule(kwargs["beta_range"], kwargs["num_sweeps"])
+        Q = np.ascontiguousarray(problem.Q, dtype=np.float64)
+        h = np.ascontiguousarray(problem.h, dtype=np.float64)
+        rng = np.random.default_rng([seed, 5])
+        setup = deadline.elapsed()  # the β range: no couplings to convert
+        rows, chunks = [], []
+        reads = itertools.count() if deadline.time_budget else range(self.num_reads)
+        for k in reads:
+            if k and deadline.time_limit is not None and deadline.remaining() < (deadline.elapsed() - setup) / k:
+                break  # the next read is not expected to end in time
+            spins = (2 * rng.integers(0, 2, size=problem.n, dtype=np.int8) - 1).astype(np.int8)
+            anneal_dense(Q, h, spins, schedule, np.uint64(rng.integers(0, 2**63)))
+            rows.append(spins)
+            chunks.append((deadline.elapsed(), 1))
+        samples = np.stack(rows) if rows else np.zeros((0, problem.n), np.int8)
+        output = SamplerSolver._reads_output(self, problem, samples, chunks, setup)
+        output.info.update(path="numba", setup_seconds=setup)
+        return output
+
     def build_seconds(self, problem) -> float:
+        if self.uses_numba(problem):
+            return float(problem.n) ** 2 / COUPLING_BUILD_RATE  # the β range: one pass over Q
         if _compiled_annealer() is None:
             return super().build_seconds(problem)
         return num_couplings(problem) / COUPLING_BUILD_RATE
 
     def setup_seconds(self, problem) -> float:
+        if self.uses_numba(problem):
+            return 0.0
         if _compiled_annealer() is None:
             return super().setup_seconds(problem)
         return num_couplings(problem) / KERNEL_CONVERSION_RATE
 
     def memory_needed(self, problem) -> float:
+        if self.uses_numba(problem):
+            return 9.0 * self.num_reads * problem.n + 8.0 * (1 << 22) * 3  # the reads; a row block of the β range
         if _compiled_annealer() is None:
             return super().memory_needed(problem)
         # the vectors (16 B per pair), the kernel's copies and adjacency lists (~40 B), a row block
@@ -400,7 +473,9 @@ class NealSolver(SamplerSolver):
 
     def _solve(self, problem, *, seed, deadline):
         kernel = _compiled_annealer()
-        if kernel is None:
+        if self.uses_numba(problem):
+            output = self._solve_numba(problem, seed=seed, deadline=deadline)
+        elif kernel is None:
             output = super()._solve(problem, seed=seed, deadline=deadline)
         else:
             require_memory(self.memory_needed(problem), f"neal on {problem.n} spins (couplings and samples)")

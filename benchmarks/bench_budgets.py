@@ -1,0 +1,93 @@
+"""Time budgets use the limit they are given (issue 22 §3): wall time against T, and what it buys.
+
+For each heuristic and problem, runs on a time budget at each T and reports the median wall time
+(over ``--repeats`` seeds) against the slack 10 % + 1 s, the units of work done (restarts or
+reads) and the median energy. ``--best-known`` also counts how many of OR-Library bqp250.1–10 ×
+3 seeds rank2 reaches the literature best-known values for, on its default work budget and on a
+5 s time budget (the issue measured 24/30 against 29/30).
+
+    python benchmarks/bench_budgets.py --problem /work/shared/data/orlib-bqp/bqp250.txt#1 \\
+        --problem soup3000-energy.npz --limits 2,5,20 --repeats 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+
+from solvers import make_solver
+from solvers.formats import read_problem
+from solvers.harness import run
+
+#: Beasley's bqp250.1–10 best-known maxima (OR-Library; minimisation reports the negation).
+BQP250_BEST_KNOWN = (45607, 44810, 49037, 41274, 47961, 41014, 46757, 35726, 48916, 40442)
+
+
+def _load(spec: str):
+    path, _, index = spec.partition("#")
+    return read_problem(path, index=int(index) if index else None)
+
+
+def _work_done(info: dict):
+    return info.get("restarts_done", info.get("reads_done"))
+
+
+def limits_table(problems, solvers, limits, repeats) -> None:
+    print(f"load {os.getloadavg()[0]:.1f} at the start")
+    print("| problem | n | solver | T [s] | median wall [s] | slack [s] | within | statuses | work done | "
+          "median set-up [s] | median energy |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for problem in problems:
+        for name in solvers:
+            solver = make_solver(name)
+            solver.warm_up()
+            for limit in limits:
+                results = [run(solver, problem, time_limit=limit, seed=seed, budget="time") for seed in range(repeats)]
+                walls = [r.wall_time for r in results]
+                slack = 0.1 * limit + 1.0
+                median = statistics.median(walls)
+                setups = [r.info.get("setup_seconds") for r in results if r.info.get("setup_seconds") is not None]
+                print(f"| {problem.name} | {problem.n} | {name} | {limit:g} | {median:.2f} (max {max(walls):.2f}) | "
+                      f"{slack:.1f} | {'yes' if max(abs(w - limit) for w in walls) <= slack else 'NO'} | "
+                      f"{','.join(sorted({r.status for r in results}))} | "
+                      f"{statistics.median([_work_done(r.info) or 0 for r in results]):g} | "
+                      f"{statistics.median(setups) if setups else float('nan'):.3g} | "
+                      f"{statistics.median([r.energy for r in results]):.6g} |", flush=True)
+    print(f"load {os.getloadavg()[0]:.1f} at the end")
+
+
+def best_known(path: str, limit: float) -> None:
+    solver = make_solver("rank2")
+    solver.warm_up()
+    for budget in ("work", "time"):
+        hits, walls = 0, []
+        for index, best in enumerate(BQP250_BEST_KNOWN, start=1):
+            problem = read_problem(path, index=index)
+            for seed in range(3):
+                result = run(solver, problem, time_limit=limit, seed=seed, budget=budget)
+                hits += result.energy <= -best + 1e-9
+                walls.append(result.wall_time)
+        print(f"rank2 {budget} budget, --time-limit {limit:g}: {hits}/30 best-knowns, median wall "
+              f"{statistics.median(walls):.2f} s (load {os.getloadavg()[0]:.1f})", flush=True)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problem", action="append", default=[], help="problem file, FILE#K for an OR-Library index")
+    parser.add_argument("--solvers", default="rank2,tabu,neal")
+    parser.add_argument("--limits", default="2,5,20")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--best-known", metavar="BQP250", help="count rank2's best-knowns on this bqp250 file")
+    args = parser.parse_args(argv)
+    if args.problem:
+        limits_table([_load(p) for p in args.problem], args.solvers.split(","),
+                     [float(t) for t in args.limits.split(",")], args.repeats)
+    if args.best_known:
+        best_known(args.best_known, 5.0)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
