@@ -39,7 +39,7 @@ import math
 import neal
 import numpy as np
 
-from solvers._anneal_kernel import anneal_dense
+from solvers._dense_kernels import anneal_dense
 from solvers._params import ParameterError, check_choice, check_float, check_int
 from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, num_couplings, repeat_samples
 from solvers.memory import require_memory
@@ -72,7 +72,7 @@ STATE_BYTES_PER_CALL = 2**26
 
 
 #: Stored couplings from which ``engine="auto"`` anneals a dense Q with the numba kernel
-#: (:mod:`solvers._anneal_kernel`) instead of neal's compiled annealer, whose per-call conversion
+#: (:mod:`solvers._dense_kernels`) instead of neal's compiled annealer, whose per-call conversion
 #: of the couplings (:data:`KERNEL_CONVERSION_RATE`) then costs more than a few seconds: 10⁶ is
 #: n ≈ 1 400 dense (0.3 s of conversion); at n = 10⁴ it was 15 s per call, plus 5 s for
 #: :func:`coupling_vectors`, before the first sweep.
@@ -276,7 +276,7 @@ class NealSolver(SamplerSolver):
         coefficients (:func:`default_beta_range`, vectorised).
     engine : {"auto", "dwave", "numba"}
         ``dwave``: neal's compiled annealer (its couplings converted at each call); ``numba``: our
-        kernel on the dense Q (:mod:`solvers._anneal_kernel`, the same schedule and Metropolis
+        kernel on the dense Q (:mod:`solvers._dense_kernels`, the same schedule and Metropolis
         rule, no set-up but the local fields; dense problems only); ``auto``: numba for dense
         problems with at least :data:`NUMBA_MIN_COUPLINGS` couplings, dwave otherwise. Either
         way the reads are a function of the seed (``info["path"]`` says which ran).
@@ -422,7 +422,7 @@ class NealSolver(SamplerSolver):
         return output
 
     def _solve_numba(self, problem, *, seed, deadline):
-        """The reads through :func:`solvers._anneal_kernel.anneal_dense` on the dense Q.
+        """The reads through :func:`solvers._dense_kernels.anneal_dense` on the dense Q.
 
         Read k's start and kernel seed come from ``numpy.random.default_rng([seed, 5])`` in read
         order, so the reads of a time-limited run are the first reads of the untimed one; under

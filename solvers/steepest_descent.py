@@ -6,8 +6,9 @@ import itertools
 
 import numpy as np
 
-from solvers._params import check_bool, check_int
-from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, random_states, sample_in_chunks
+from solvers._dense_kernels import descend_dense
+from solvers._params import check_bool, check_choice, check_int
+from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, num_couplings, random_states, sample_in_chunks
 
 __all__ = ["SteepestDescentSolver", "DESCENT_UPDATE_RATE"]
 
@@ -15,6 +16,11 @@ __all__ = ["SteepestDescentSolver", "DESCENT_UPDATE_RATE"]
 #: Updates per second of a steepest descent from a random start, counting n flips of O(n +
 #: degree) each: a read took 6 ms at n = 990 dense (load 4.5) against the 20 ms this predicts.
 DESCENT_UPDATE_RATE = 1e8
+
+#: Stored couplings from which ``engine="auto"`` descends a dense Q with the numba kernel
+#: (:func:`solvers._dense_kernels.descend_dense`): the BQM build and the sampler's conversion of
+#: 10⁶ couplings take ~1 s a priori (at n = 10⁴ dense, 10 s and 50 s).
+NUMBA_MIN_COUPLINGS = 10**6
 
 
 class SteepestDescentSolver(SamplerSolver):
@@ -30,13 +36,19 @@ class SteepestDescentSolver(SamplerSolver):
         Random starting states, each descended to a local minimum.
     large_sparse_opt : bool
         The sampler's optimisation for large sparse problems.
+    engine : {"auto", "dwave", "numba"}
+        ``dwave``: dwave-samplers' sampler (a BQM, converted at each call); ``numba``: our kernel on
+        the dense Q, from the same starts (the same local minima, up to ties), no set-up but each
+        read's local fields; ``auto``: numba for dense problems from :data:`NUMBA_MIN_COUPLINGS`
+        couplings. ``info["path"]`` says which ran.
     """
 
     name = "steepest-descent"
     requires = ("dwave.samplers",)
     supports_time_budget = True
 
-    def __init__(self, *, num_reads: int = 100, large_sparse_opt: bool = False):
+    def __init__(self, *, num_reads: int = 100, large_sparse_opt: bool = False, engine: str = "auto"):
+        self.engine = check_choice(self.name, "engine", engine, ("auto", "dwave", "numba"))
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
         self.large_sparse_opt = check_bool(self.name, "large_sparse_opt", large_sparse_opt)
 
@@ -47,6 +59,57 @@ class SteepestDescentSolver(SamplerSolver):
             pass
 
         return _Sampler()
+
+    def uses_numba(self, problem) -> bool:
+        """Whether :meth:`solve` descends ``problem`` with the numba kernel (see ``engine``)."""
+        if self.engine == "auto":
+            return not problem.is_sparse and num_couplings(problem) >= NUMBA_MIN_COUPLINGS
+        return self.engine == "numba"
+
+    def skip(self, problem):
+        if self.engine == "numba" and problem.is_sparse:
+            return True, "steepest-descent's numba engine needs a dense Q; this problem is sparse (use engine='dwave')"
+        return super().skip(problem)
+
+    def warm_up(self) -> None:
+        Q, h = np.zeros((2, 2)), np.zeros(2)
+        for array in (Q, h):  # as IsingProblem holds them: numba compiles read-only arrays apart
+            array.flags.writeable = False
+        descend_dense(Q, h, np.ones(2, np.int8))
+
+    def build_seconds(self, problem) -> float:
+        return 0.0 if self.uses_numba(problem) else super().build_seconds(problem)
+
+    def setup_seconds(self, problem) -> float:
+        return 0.0 if self.uses_numba(problem) else super().setup_seconds(problem)
+
+    def memory_needed(self, problem) -> float:
+        return self._sampler_bytes(problem) if self.uses_numba(problem) else super().memory_needed(problem)
+
+    def _solve(self, problem, *, seed, deadline):
+        if not self.uses_numba(problem):
+            return super()._solve(problem, seed=seed, deadline=deadline)
+        Q = np.ascontiguousarray(problem.Q, dtype=np.float64)
+        h = np.ascontiguousarray(problem.h, dtype=np.float64)
+        setup = deadline.elapsed()
+        rows, chunks, done = [], [], 0
+        for round_number in itertools.count():
+            for spins in random_states(seed, self.num_reads, problem.n, round_number):
+                if done and deadline.time_limit is not None and deadline.remaining() < (deadline.elapsed() - setup) / done:
+                    break  # the next read is not expected to end in time
+                spins = spins.copy()
+                descend_dense(Q, h, spins)
+                rows.append(spins)
+                chunks.append((deadline.elapsed(), 1))
+                done += 1
+            else:
+                if deadline.time_budget and not deadline.expired():
+                    continue
+            break
+        samples = np.stack(rows) if rows else np.zeros((0, problem.n), np.int8)
+        output = self._reads_output(problem, samples, chunks, setup)
+        output.info.update(path="numba", setup_seconds=setup)
+        return output
 
     def _sample_kwargs(self, problem, deadline) -> dict:
         return {"large_sparse_opt": self.large_sparse_opt}

@@ -1,4 +1,4 @@
-"""neal's numba engine (solvers/_anneal_kernel.py) against a slow, obvious reference that replays
+"""neal's numba engine (solvers._dense_kernels.py) against a slow, obvious reference that replays
 the same random stream, and the engine inside the solver."""
 
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from qubo_bench.testing import brute_force, random_problem
-from solvers._anneal_kernel import anneal_dense, splitmix64
+from solvers._dense_kernels import anneal_dense, descend_dense, splitmix64
 from solvers.neal import NealSolver
 from solvers.problem import IsingProblem
 
@@ -85,3 +85,44 @@ def test_auto_engine_picks_numba_for_large_dense_problems_only():
     assert not NealSolver().uses_numba(IsingProblem(scipy.sparse.csr_matrix(np.eye(1500))))
     assert NealSolver(engine="numba").uses_numba(small) and not NealSolver(engine="dwave").uses_numba(large)
     assert NealSolver(engine="numba").skip(IsingProblem(scipy.sparse.csr_matrix(np.eye(3))))[0]
+
+
+def reference_descent(Q, h, spins):
+    """Flip the spin whose flip lowers E most (lowest index among equals) until none does."""
+    s = np.array(spins, dtype=np.float64)
+    energy = lambda x: float(x @ Q @ x + h @ x)  # noqa: E731
+    flips = 0
+    while True:
+        deltas = []
+        for i in range(len(s)):
+            flipped = s.copy()
+            flipped[i] = -flipped[i]
+            deltas.append(energy(flipped) - energy(s))
+        best = int(np.argmin(deltas))
+        if deltas[best] >= -1e-12:
+            return s.astype(np.int8), flips
+        s[best] = -s[best]
+        flips += 1
+
+
+@pytest.mark.parametrize("n, seed", [(1, 0), (3, 1), (6, 2), (9, 3)])
+def test_descend_dense_matches_the_reference(n, seed):
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(n, n))
+    Q, h = (A + A.T) / 2, rng.normal(size=n)
+    start = (2 * rng.integers(0, 2, size=n) - 1).astype(np.int8)
+    expected, flips = reference_descent(Q, h, start)
+    spins = start.copy()
+    assert descend_dense(Q, h, spins) == flips
+    assert np.array_equal(spins, expected)
+
+
+def test_steepest_descent_engines_reach_the_same_minima():
+    """The same starts descend to the same local minima through dwave-samplers and the kernel."""
+    from solvers.steepest_descent import SteepestDescentSolver
+
+    problem = random_problem(30, seed=5)
+    dwave = SteepestDescentSolver(num_reads=15, engine="dwave").solve(problem, seed=7)
+    numba = SteepestDescentSolver(num_reads=15, engine="numba").solve(problem, seed=7)
+    assert numba.info["path"] == "numba" and numba.info["reads_done"] == 15
+    assert numba.info["read_energies"] == pytest.approx(dwave.info["read_energies"])

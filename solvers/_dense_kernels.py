@@ -1,15 +1,16 @@
-"""Private numba kernel of simulated annealing on a dense Q: arrays only, no set-up.
+"""Private numba kernels of simulated annealing and steepest descent on a dense Q: arrays only, no set-up.
 
 neal's compiled annealer takes the couplings as three vectors and copies them into C++ vectors
 element by element at every call (15 s at n = 10⁴ dense, 5·10⁷ couplings, before the first
-sweep). This kernel reads the dense Q itself: its only set-up per read is the local fields
-(one n² pass).
+sweep); dwave-samplers' steepest descent does the same, after dimod's BQM. These kernels read
+the dense Q itself: their only set-up per read is the local fields (one n² pass).
 
 Ising energy E(s) = sᵀQs + hᵀs (Q symmetric): the local field of spin i is
 f_i = h_i + 2 Σ_{j≠i} Q_ij s_j, flipping s_i changes E by ΔE_i = −2 s_i f_i, and after the flip
 every f_j (j ≠ i) changes by 4 Q_ji s_i (the new s_i). A sweep visits the spins in order
 0..n−1 and accepts each flip with the Metropolis rule (ΔE ≤ 0, or u < exp(−β ΔE)), one β per
-sweep, as neal does. The uniforms u come from a splitmix64 stream of the read's seed
+sweep, as neal does (:func:`anneal_dense`); :func:`descend_dense` flips the best spin until
+none lowers E, as dwave-samplers' ``SteepestDescentSolver``. The uniforms u come from a splitmix64 stream of the read's seed
 (:func:`splitmix64`), so a numpy reference can replay them.
 """
 
@@ -18,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-__all__ = ["anneal_dense", "splitmix64", "uniform_of"]
+__all__ = ["anneal_dense", "descend_dense", "splitmix64", "uniform_of"]
 
 _GOLDEN = 0x9E3779B97F4A7C15
 _MIX1 = 0xBF58476D1CE4E5B9
@@ -85,3 +86,43 @@ def anneal_dense(Q, h, spins, betas, seed):
                 if j != i:
                     field[j] += step * Q[i, j]
     return accepted
+
+
+@njit(cache=True)
+def descend_dense(Q, h, spins):
+    """Steepest descent from ``spins`` (changed in place): flip the spin whose flip lowers the
+    energy most (the lowest index among equals) until no flip lowers it.
+
+    Parameters
+    ----------
+    Q : (n, n) float64, symmetric
+    h : (n,) float64
+    spins : (n,) int8 of ±1
+
+    Returns
+    -------
+    flips : int
+    """
+    n = spins.shape[0]
+    field = np.empty(n)  # (n,) f_i = h_i + 2 Σ_{j≠i} Q_ij s_j; flipping i changes E by −2 s_i f_i
+    for i in range(n):
+        total = 0.0
+        for j in range(n):
+            if j != i:
+                total += Q[i, j] * spins[j]
+        field[i] = h[i] + 2.0 * total
+    flips = 0
+    while True:
+        best, best_delta = -1, 0.0
+        for i in range(n):
+            delta = -2.0 * spins[i] * field[i]
+            if delta < best_delta:
+                best, best_delta = i, delta
+        if best < 0:
+            return flips
+        spins[best] = -spins[best]
+        flips += 1
+        step = 4.0 * spins[best]
+        for j in range(n):
+            if j != best:
+                field[j] += step * Q[best, j]
