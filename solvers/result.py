@@ -10,7 +10,8 @@ from solvers.json_values import json_safe
 
 __all__ = ["Result", "STATUSES"]
 
-#: ``ok``: finished normally; ``timeout``: stopped by the time limit (best spins so far);
+#: ``ok``: finished normally (on a time budget: searched until the limit, as planned);
+#: ``timeout``: a work budget stopped by the time limit (best spins so far);
 #: ``error``: the solver raised (message in ``info['error']``); ``skipped``: the solver declined
 #: the problem (reason in ``info['reason']``). The last two carry no spins.
 STATUSES = ("ok", "timeout", "error", "skipped")

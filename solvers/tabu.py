@@ -157,8 +157,8 @@ class TabuSolver(SamplerSolver):
                     break  # the next read is not expected to end in time
                 overhead = max(overheads) if overheads else self.read_setup_seconds(problem)
                 share = int(1000 * (remaining - left * overhead) / left)
-                if share < 1 and (deadline.time_budget or (k == 0 and remaining < overhead)):
-                    break  # not even a read of 1 ms fits
+                if share < 1 and (k == 0 and remaining < overhead or k and deadline.time_budget):
+                    break  # not even a read of 1 ms is expected to fit
                 timeout = max(1, share) if timeout is None else max(1, min(timeout, share))
             read_start = deadline.elapsed()
             # TabuSampler draws each read's C++ seed from the read's seed the same way.
