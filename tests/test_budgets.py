@@ -10,7 +10,7 @@ from fake_clock import SteppingClock
 
 from qubo_bench import scoring
 from qubo_bench.errors import InputError
-from qubo_bench.testing import random_problem
+from solvers.testing import random_problem
 from solvers import make_solver
 from solvers.base import Deadline, ParameterError
 from solvers.harness import run
@@ -115,10 +115,11 @@ def test_the_store_records_the_budget_and_the_report_reads_tts_from_traces(tmp_p
     """Both budgets of rank2 in one campaign (not named scale*): the store's rows say their budget,
     and the time-budget row of the per-(instance, solver) table takes its TTS99 from the traces."""
     from qubo_bench.campaign.executors import LocalExecutor
-    from qubo_bench.campaign.export import export_rows
+    from qubo_bench.results.export import export_rows
+    from qubo_bench.results.scored import read_scored
     from qubo_bench.campaign.runner import run_campaign
     from qubo_bench.campaign.schema import parse_campaign
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.store import ResultStore
 
     text = CAMPAIGN.format(extra='[[solvers]]\nname = "rank2"\nparams = { restarts = 1, max_failures = 0 }\n'
                                  'budget = "time"\n')
@@ -132,7 +133,7 @@ def test_the_store_records_the_budget_and_the_report_reads_tts_from_traces(tmp_p
     assert budgets == {(label, "work"), (label + "/time", "time")}
     timed = [r for r in runs if r["info"]["budget"] == "time"]
     assert all(r["status"] == "ok" and r["info"]["restarts_done"] > 1 for r in timed)
-    read = scoring.read_scored(db)
+    read = read_scored(db)
     pairs = {p["solver"]: p for p in scoring.solver_instance_table(read.scored, n_boot=20)}
     assert pairs[label]["budget"] == "work" and pairs[label]["tts_basis"] == "runs"
     assert pairs[label + "/time"]["budget"] == "time" and pairs[label + "/time"]["tts_basis"] == "trace"

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from qubo_bench.testing import brute_force, random_problem
+from solvers.testing import enumerate_minimum as brute_force, random_problem
 from solvers._dense_kernels import anneal_dense, descend_dense, splitmix64
 from solvers.neal import NealSolver
 from solvers.problem import IsingProblem

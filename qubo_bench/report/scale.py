@@ -37,7 +37,6 @@ __all__ = [
     "nominal_size",
     "is_rule_skip",
     "scale_runs",
-    "time_to_target",
     "time_to_target_curve",
     "best_energy_rows",
     "winner_rows",

@@ -108,11 +108,11 @@ def execute_task(task: dict, payload: dict, solver) -> dict:
     ----------
     task : dict
         ``kind``, ``seed``, ``time_limit``, optionally ``budget`` (see
-        :class:`~qubo_bench.campaign.sandbox.Sandbox`).
+        :class:`~qubo_bench.sandbox.process.Sandbox`).
     payload : dict
         :meth:`~qubo_bench.campaign.prepared.PreparedInstance.payload`.
     solver
-        Built by :func:`~qubo_bench.campaign.factory.build_solver`.
+        Built by :func:`~qubo_bench.sandbox.factory.build_component`.
     """
     if task["kind"] == "solver":
         from solvers.harness import run
@@ -120,7 +120,7 @@ def execute_task(task: dict, payload: dict, solver) -> dict:
         result = run(solver, payload["problem"], time_limit=task["time_limit"], seed=task["seed"],
                      budget=task.get("budget"))
         row = result_columns(result)
-        if task.get("raw_result"):  # run_sandboxed: the caller wants the harness's Result itself
+        if task.get("raw_result"):  # solve_in_sandbox: the caller wants the harness's Result itself
             row["result"] = result
             return row
         spins = row["spins"]
