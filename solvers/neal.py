@@ -204,15 +204,17 @@ class _ReadPacer:
 
     def __call__(self) -> bool:
         self.reads += 1
-        self.read_ends.append(self.deadline.elapsed())
-        return self.out_of_time()
+        now = self.deadline.elapsed()
+        self.read_ends.append(now)
+        return self.out_of_time(now)
 
-    def out_of_time(self) -> bool:
+    def out_of_time(self, now: float | None = None) -> bool:
         """Is the next read expected to end after the limit? (never before a first read)"""
         if self.deadline.time_limit is None or self.reads == 0:
             return False
-        per_read = (self.deadline.elapsed() - self.start) / self.reads  # setup of the calls included
-        return self.deadline.remaining() < per_read
+        now = self.deadline.elapsed() if now is None else now
+        per_read = (now - self.start) / self.reads  # setup of the calls included
+        return self.deadline.time_limit - now < per_read
 
 
 def default_beta_range(problem, max_single_qubit_excitation_rate: float = 0.01) -> list[float]:
