@@ -437,7 +437,7 @@ class NealSolver(SamplerSolver):
         h = np.ascontiguousarray(problem.h, dtype=np.float64)
         rng = np.random.default_rng([seed, 5])
         setup = deadline.elapsed()  # the β range: no couplings to convert
-        rows, chunks = [], []
+        rows, chunks, energies = [], [], []
         reads = itertools.count() if deadline.time_budget else range(self.num_reads)
         for k in reads:
             if k and deadline.time_limit is not None and deadline.remaining() < (deadline.elapsed() - setup) / k:
@@ -445,9 +445,10 @@ class NealSolver(SamplerSolver):
             spins = (2 * rng.integers(0, 2, size=problem.n, dtype=np.int8) - 1).astype(np.int8)
             anneal_dense(Q, h, spins, schedule, np.uint64(rng.integers(0, 2**63)))
             rows.append(spins)
+            energies.append(problem.energy(spins))  # inside the pacing: n² each (1.4 s for 14 reads at 10⁴)
             chunks.append((deadline.elapsed(), 1))
         samples = np.stack(rows) if rows else np.zeros((0, problem.n), np.int8)
-        output = SamplerSolver._reads_output(self, problem, samples, chunks, setup)
+        output = SamplerSolver._reads_output(self, problem, samples, chunks, setup, energies if rows else None)
         output.info.update(path="numba", setup_seconds=setup)
         return output
 

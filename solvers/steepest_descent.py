@@ -92,7 +92,7 @@ class SteepestDescentSolver(SamplerSolver):
         Q = np.ascontiguousarray(problem.Q, dtype=np.float64)
         h = np.ascontiguousarray(problem.h, dtype=np.float64)
         setup = deadline.elapsed()
-        rows, chunks, done = [], [], 0
+        rows, chunks, energies, done = [], [], [], 0
         for round_number in itertools.count():
             for spins in random_states(seed, self.num_reads, problem.n, round_number):
                 if done and deadline.time_limit is not None and deadline.remaining() < (deadline.elapsed() - setup) / done:
@@ -100,6 +100,7 @@ class SteepestDescentSolver(SamplerSolver):
                 spins = spins.copy()
                 descend_dense(Q, h, spins)
                 rows.append(spins)
+                energies.append(problem.energy(spins))  # inside the pacing, as neal's numba reads
                 chunks.append((deadline.elapsed(), 1))
                 done += 1
             else:
@@ -107,7 +108,7 @@ class SteepestDescentSolver(SamplerSolver):
                     continue
             break
         samples = np.stack(rows) if rows else np.zeros((0, problem.n), np.int8)
-        output = self._reads_output(problem, samples, chunks, setup)
+        output = self._reads_output(problem, samples, chunks, setup, energies if rows else None)
         output.info.update(path="numba", setup_seconds=setup)
         return output
 
