@@ -43,6 +43,30 @@ def uniform_of(bits):
 
 
 @njit(cache=True)
+def _local_fields(Q, h, spins):
+    """(n,) f_i = h_i + 2 Σ_{j≠i} Q_ij s_j: flipping s_i changes E by −2 s_i f_i."""
+    n = spins.shape[0]
+    field = np.empty(n)
+    for i in range(n):
+        total = 0.0
+        for j in range(n):
+            if j != i:
+                total += Q[i, j] * spins[j]
+        field[i] = h[i] + 2.0 * total
+    return field
+
+
+@njit(cache=True)
+def _flip(Q, field, spins, i):
+    """Flip s_i and update every other local field by 4 Q_ij s_i (the new s_i)."""
+    spins[i] = -spins[i]
+    step = 4.0 * spins[i]
+    for j in range(spins.shape[0]):
+        if j != i:
+            field[j] += step * Q[i, j]
+
+
+@njit(cache=True)
 def anneal_dense(Q, h, spins, betas, seed):
     """One read of simulated annealing from ``spins`` (changed in place).
 
@@ -63,13 +87,7 @@ def anneal_dense(Q, h, spins, betas, seed):
         Flips accepted over the read.
     """
     n = spins.shape[0]
-    field = np.empty(n)  # (n,) f_i = h_i + 2 Σ_{j≠i} Q_ij s_j
-    for i in range(n):
-        total = 0.0
-        for j in range(n):
-            if j != i:
-                total += Q[i, j] * spins[j]
-        field[i] = h[i] + 2.0 * total
+    field = _local_fields(Q, h, spins)  # (n,)
     state = uint64(seed)
     accepted = 0
     for sweep in range(betas.shape[0]):
@@ -79,12 +97,8 @@ def anneal_dense(Q, h, spins, betas, seed):
             state, bits = splitmix64(state)
             if delta > 0.0 and uniform_of(bits) >= np.exp(-beta * delta):
                 continue
-            spins[i] = -spins[i]
+            _flip(Q, field, spins, i)
             accepted += 1
-            step = 4.0 * spins[i]
-            for j in range(n):
-                if j != i:
-                    field[j] += step * Q[i, j]
     return accepted
 
 
@@ -104,13 +118,7 @@ def descend_dense(Q, h, spins):
     flips : int
     """
     n = spins.shape[0]
-    field = np.empty(n)  # (n,) f_i = h_i + 2 Σ_{j≠i} Q_ij s_j; flipping i changes E by −2 s_i f_i
-    for i in range(n):
-        total = 0.0
-        for j in range(n):
-            if j != i:
-                total += Q[i, j] * spins[j]
-        field[i] = h[i] + 2.0 * total
+    field = _local_fields(Q, h, spins)  # (n,)
     flips = 0
     while True:
         best, best_delta = -1, 0.0
@@ -120,9 +128,5 @@ def descend_dense(Q, h, spins):
                 best, best_delta = i, delta
         if best < 0:
             return flips
-        spins[best] = -spins[best]
+        _flip(Q, field, spins, best)
         flips += 1
-        step = 4.0 * spins[best]
-        for j in range(n):
-            if j != best:
-                field[j] += step * Q[best, j]

@@ -21,7 +21,7 @@ from solvers.harness import canonical_minimizer
 from solvers.memory import InsufficientMemory, require_memory
 from solvers.problem import IsingProblem
 
-__all__ = ["sample_in_chunks", "PresetStartsMixin", "bqm_build_seconds", "num_couplings", "BQM_BUILD_RATE", "SAMPLER_CONVERSION_RATE", "SamplerSolver", "repeat_samples", "random_states"]
+__all__ = ["sample_in_chunks", "PresetStartsMixin", "bqm_build_seconds", "num_couplings", "BQM_BUILD_RATE", "SAMPLER_CONVERSION_RATE", "SamplerSolver", "repeat_samples", "random_states", "NumbaEngineMixin"]
 
 
 def _ordered_samples(sampleset, n: int) -> np.ndarray:
@@ -310,6 +310,35 @@ class SamplerSolver(Solver):
         info = {"read_energies": energies.tolist(), "reads_done": reads_done, "chunks": len(chunks),
                 "timing": {"bqm_seconds": bqm_seconds}}
         return SolverOutput(samples[best], status, False, None, trace, info)
+
+
+class NumbaEngineMixin:
+    """``engine`` ∈ {"auto", "dwave", "numba"} for a sampler solver with a numba kernel on a dense Q
+    (:mod:`solvers._dense_kernels`): ``auto`` takes the kernel for dense problems with at least
+    ``numba_min_couplings`` couplings, where the sampler's model conversion costs seconds."""
+
+    ENGINES = ("auto", "dwave", "numba")
+    numba_min_couplings = 10**6
+
+    def uses_numba(self, problem: IsingProblem) -> bool:
+        """Whether :meth:`solve` runs ``problem`` with the numba kernel (see ``engine``)."""
+        if self.engine == "auto":
+            return not problem.is_sparse and num_couplings(problem) >= self.numba_min_couplings
+        return self.engine == "numba"
+
+    def skip(self, problem: IsingProblem) -> tuple[bool, str]:
+        if self.engine == "numba" and problem.is_sparse:
+            return True, f"{self.name}'s numba engine needs a dense Q; this problem is sparse (use engine='dwave')"
+        return super().skip(problem)
+
+    @staticmethod
+    def warm_up_arrays() -> tuple[np.ndarray, np.ndarray]:
+        """A (2, 2) Q and (2,) h, read-only as :class:`IsingProblem` holds them (numba compiles
+        read-only arrays apart), for a kernel's warm-up call."""
+        Q, h = np.zeros((2, 2)), np.zeros(2)
+        for array in (Q, h):
+            array.flags.writeable = False
+        return Q, h
 
 
 def random_states(seed: int, num_reads: int, n: int, round_number: int = 0) -> np.ndarray:

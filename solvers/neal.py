@@ -41,7 +41,7 @@ import numpy as np
 
 from solvers._dense_kernels import anneal_dense
 from solvers._params import ParameterError, check_choice, check_float, check_int
-from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, num_couplings, repeat_samples
+from solvers.dimod_sampling import NumbaEngineMixin, PresetStartsMixin, SamplerSolver, num_couplings, repeat_samples
 from solvers.memory import require_memory
 
 __all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "reads_per_call", "call_seeds", "coupling_vectors",
@@ -260,7 +260,7 @@ def default_beta_range(problem, max_single_qubit_excitation_rate: float = 0.01) 
     return [hot, cold]
 
 
-class NealSolver(SamplerSolver):
+class NealSolver(NumbaEngineMixin, SamplerSolver):
     """Simulated annealing (dwave-neal).
 
     Parameters
@@ -288,10 +288,11 @@ class NealSolver(SamplerSolver):
     requires = ("neal",)
     reaches_small_optima = True
     supports_time_budget = True
+    numba_min_couplings = NUMBA_MIN_COUPLINGS
 
     def __init__(self, *, num_reads: int = 100, num_sweeps: int = 1000, beta_range: tuple | None = None,
                  max_sweep_work: float | None = SWEEP_WORK, engine: str = "auto"):
-        self.engine = check_choice(self.name, "engine", engine, ("auto", "dwave", "numba"))
+        self.engine = check_choice(self.name, "engine", engine, self.ENGINES)
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
         self.num_sweeps = check_int(self.name, "num_sweeps", num_sweeps, minimum=1)
         self.max_sweep_work = check_float(self.name, "max_sweep_work", max_sweep_work, positive=True,
@@ -320,22 +321,8 @@ class NealSolver(SamplerSolver):
     def _sampler(self):
         return _PresetStartSampler()
 
-    def uses_numba(self, problem) -> bool:
-        """Whether :meth:`solve` anneals ``problem`` with the numba kernel (see ``engine``)."""
-        if self.engine == "auto":
-            return not problem.is_sparse and num_couplings(problem) >= NUMBA_MIN_COUPLINGS
-        return self.engine == "numba"
-
-    def skip(self, problem):
-        if self.engine == "numba" and problem.is_sparse:
-            return True, "neal's numba engine needs a dense Q; this problem is sparse (use engine='dwave')"
-        return super().skip(problem)
-
     def warm_up(self) -> None:
-        Q, h = np.zeros((2, 2)), np.zeros(2)
-        for array in (Q, h):  # as IsingProblem holds them: numba compiles read-only arrays apart
-            array.flags.writeable = False
-        anneal_dense(Q, h, np.ones(2, np.int8), np.ones(1), np.uint64(0))
+        anneal_dense(*self.warm_up_arrays(), np.ones(2, np.int8), np.ones(1), np.uint64(0))
 
     def first_read_seconds(self, problem, time_limit: float) -> float:
         """A read of :meth:`sweeps_for` sweeps, all hot, at :data:`HOT_UPDATE_RATE` (numba:

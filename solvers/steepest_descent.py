@@ -8,7 +8,7 @@ import numpy as np
 
 from solvers._dense_kernels import descend_dense
 from solvers._params import check_bool, check_choice, check_int
-from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, num_couplings, random_states, sample_in_chunks
+from solvers.dimod_sampling import NumbaEngineMixin, PresetStartsMixin, SamplerSolver, random_states, sample_in_chunks
 
 __all__ = ["SteepestDescentSolver", "DESCENT_UPDATE_RATE"]
 
@@ -23,7 +23,7 @@ DESCENT_UPDATE_RATE = 1e8
 NUMBA_MIN_COUPLINGS = 10**6
 
 
-class SteepestDescentSolver(SamplerSolver):
+class SteepestDescentSolver(NumbaEngineMixin, SamplerSolver):
     """dwave-samplers' ``SteepestDescentSolver``: greedy descent from random starts.
 
     The starts are drawn from the seed up front (descent itself is deterministic), so the reads
@@ -46,9 +46,10 @@ class SteepestDescentSolver(SamplerSolver):
     name = "steepest-descent"
     requires = ("dwave.samplers",)
     supports_time_budget = True
+    numba_min_couplings = NUMBA_MIN_COUPLINGS
 
     def __init__(self, *, num_reads: int = 100, large_sparse_opt: bool = False, engine: str = "auto"):
-        self.engine = check_choice(self.name, "engine", engine, ("auto", "dwave", "numba"))
+        self.engine = check_choice(self.name, "engine", engine, self.ENGINES)
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
         self.large_sparse_opt = check_bool(self.name, "large_sparse_opt", large_sparse_opt)
 
@@ -60,22 +61,8 @@ class SteepestDescentSolver(SamplerSolver):
 
         return _Sampler()
 
-    def uses_numba(self, problem) -> bool:
-        """Whether :meth:`solve` descends ``problem`` with the numba kernel (see ``engine``)."""
-        if self.engine == "auto":
-            return not problem.is_sparse and num_couplings(problem) >= NUMBA_MIN_COUPLINGS
-        return self.engine == "numba"
-
-    def skip(self, problem):
-        if self.engine == "numba" and problem.is_sparse:
-            return True, "steepest-descent's numba engine needs a dense Q; this problem is sparse (use engine='dwave')"
-        return super().skip(problem)
-
     def warm_up(self) -> None:
-        Q, h = np.zeros((2, 2)), np.zeros(2)
-        for array in (Q, h):  # as IsingProblem holds them: numba compiles read-only arrays apart
-            array.flags.writeable = False
-        descend_dense(Q, h, np.ones(2, np.int8))
+        descend_dense(*self.warm_up_arrays(), np.ones(2, np.int8))
 
     def build_seconds(self, problem) -> float:
         return 0.0 if self.uses_numba(problem) else super().build_seconds(problem)

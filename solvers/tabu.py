@@ -15,9 +15,11 @@ __all__ = ["TabuSolver", "tabu_qubo", "TABU_QUBO_RATE", "TABU_READ_SETUP_RATE"]
 #: search copies the matrix twice, allocates and fills an n × n coefficient matrix; dimod
 #: evaluates the start and the result): 16–25 s per read at n = 10⁴ (4–6·10⁶/s; a default
 #: read with a 60 s limit ended at 68 s with 10⁷/s here), 0.45 s at 3 000 (2·10⁷/s), load 3–5;
-#: ``TabuSearch`` alone, with a 1 ms timeout: 18.4 s at 10⁴, 0.45 s at 3 000 (load 3.9).
+#: ``TabuSearch`` alone, with a 1 ms timeout: 18.4 s at 10⁴, 0.45 s at 3 000 (load 3.9); ~43 s at
+#: 10⁴ under load 24, when a 30 s time budget at 5·10⁶/s ended at 55 s. Half the loaded rate of
+#: load 3–5, as the other a-priori rates: 40 s at 10⁴, 3.6 s at 3 000.
 #: After the first read, the largest measured overhead replaces it.
-TABU_READ_SETUP_RATE = 5e6
+TABU_READ_SETUP_RATE = 2.5e6
 
 
 def _tabu_search():
@@ -48,8 +50,9 @@ def tabu_qubo(problem) -> np.ndarray:
 
 
 #: Dense entries (n²) per second of :func:`tabu_qubo` (one scaled copy of Q and its row sums):
-#: a priori, at a tenth of the rate of numpy's copy on the loaded development machine.
-TABU_QUBO_RATE = 5e7
+#: 9.9 s at n = 10⁴ under load 24 (10⁷/s), 0.2 s at 3 000 under load 17 (4.5·10⁷/s); a priori
+#: at the loaded rate.
+TABU_QUBO_RATE = 1e7
 
 
 class TabuSolver(SamplerSolver):
