@@ -27,7 +27,6 @@ from collections import defaultdict
 import numpy as np
 
 from qubo_bench.report.curves_data import Curve, Series
-from qubo_bench.scoring import relative_gap
 from qubo_bench.scoring.traces import time_to_target
 from qubo_bench.values import is_missing
 
