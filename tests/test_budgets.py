@@ -183,3 +183,23 @@ def test_setup_is_not_charged_to_the_search():
     assert scoring.setup_time(scored[0]) == 1.0 and scoring.time_to_target(scored[0]) == pytest.approx(2.0)
     for bad in (-1.0, math.nan, "3", True):
         assert scoring.setup_time(_run([(1.0, 1.0)], setup=bad)) == 0.0
+
+
+def test_solve_runs_heuristics_on_a_time_budget_by_default(tmp_path, capsys):
+    from qubo_bench.cli import main
+    from solvers import formats
+
+    path = tmp_path / "p.npz"
+    formats.write_energy_npz(path, random_problem(8, seed=1, kind="integer"))
+    assert main(["solve", str(path), "--solver", "rank2", "--time-limit", "0.3", "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["status"] == "ok" and payload["info"]["budget"] == "time"  # how far it got is the clock's
+    assert main(["solve", str(path), "--solver", "rank2", "--time-limit", "5", "--budget", "work", "--json"]) == 0
+    work = json.loads(capsys.readouterr().out)
+    assert work["info"]["budget"] == "work" and work["info"]["restarts_done"] == 10
+    assert main(["solve", str(path), "--solver", "cpsat", "--time-limit", "5"]) == 0  # exact: work by default
+    assert "budget      work" in capsys.readouterr().out
+    for args, message in ((["--solver", "cpsat", "--time-limit", "5", "--budget", "time"], "no time budget"),
+                          (["--solver", "rank2", "--budget", "time"], "needs --time-limit")):
+        assert main(["solve", str(path), *args]) == 2
+        assert message in capsys.readouterr().err
