@@ -10,7 +10,7 @@ __all__ = ["solve_in_sandbox"]
 
 
 def solve_in_sandbox(problem, solver_name: str, params: dict | None = None, *, seed=None, time_limit=None,
-                     hard_limit=None, setup_limit: float = DEFAULT_SETUP_LIMIT, warmup: bool = False) -> dict:
+                     budget=None, hard_limit=None, setup_limit: float = DEFAULT_SETUP_LIMIT, warmup: bool = False) -> dict:
     """Solve ``problem`` once in a fresh worker process, as a campaign run would be.
 
     For commands that solve one problem (``solve``, ``orient``): a solver that hangs past
@@ -27,6 +27,8 @@ def solve_in_sandbox(problem, solver_name: str, params: dict | None = None, *, s
     seed : int, optional
     time_limit : float, optional
         Seconds given to the solver (it should stop by itself).
+    budget : {"work", "time"}, optional
+        The kind of budget (:data:`solvers.base.BUDGETS`; default work).
     hard_limit : float, optional
         Wall-clock seconds after the solver starts at which its process is killed; default
         :func:`~qubo_bench.sandbox.limits.hard_limit` of ``time_limit``.
@@ -46,7 +48,7 @@ def solve_in_sandbox(problem, solver_name: str, params: dict | None = None, *, s
     if hard_limit is None:
         hard_limit = hard_limit_of(time_limit)
     task = {"instance_key": "solve_in_sandbox", "kind": "solver", "solver_name": solver_name,
-            "params": dict(params or {}), "seed": seed, "time_limit": time_limit, "hard_limit": hard_limit,
+            "params": dict(params or {}), "seed": seed, "time_limit": time_limit, "budget": budget, "hard_limit": hard_limit,
             "warmup": warmup, "raw_result": True}
     payload = {"instance_key": "solve_in_sandbox", "problem": problem, "instance": None, "patches": None}
     sandbox = Sandbox(setup_limit=setup_limit)
