@@ -13,7 +13,7 @@ from qubo_bench.energy_model import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.orientation import face_flips, spins_of_flips
 from qubo_bench.reproduce import paper_cases
-from qubo_bench.reproduce.run import explain, run_reproduce
+from qubo_bench.reproduce.experiments import explain, run_reproduce
 from solvers.problem import ising_energies
 
 
