@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import shutil
 import sqlite3
 import subprocess
@@ -90,8 +91,10 @@ def trial(number: int, args, root: str) -> dict:
     busy = _busy_loops(args.busy)
     record = {"trial": number, "load_before": round(os.getloadavg()[0], 2), "kills": []}
     try:
+        rng = random.Random(number)
         for _ in range(args.kills):
-            code, _tail, seconds = _run(argv, env, args.kill_after)
+            after = args.kill_after if args.kill_after_max is None else rng.uniform(args.kill_after, args.kill_after_max)
+            code, _tail, seconds = _run(argv, env, round(after, 1))
             record["kills"].append({"exit": code, "seconds": round(seconds, 1), **inspect(db)})
         code, tail, seconds = _run(argv, env, args.resume_limit)
         record.update(resume_exit=code, resume_seconds=round(seconds, 1), resume_stderr=tail)
@@ -110,6 +113,9 @@ def main(argv=None) -> int:
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--kills", type=int, default=2, help="SIGKILLs before the resume (default 2)")
     parser.add_argument("--kill-after", type=float, default=20.0, help="seconds before each kill (default 20)")
+    parser.add_argument("--kill-after-max", type=float, default=None,
+                        help="kill after a time drawn uniformly in [--kill-after, this] (seeded by the trial number), "
+                        "so that kills land before, during and after the runs whatever the load")
     parser.add_argument("--resume-limit", type=float, default=None,
                         help="kill the resume too after this many seconds (default: let it finish)")
     parser.add_argument("--campaign", default=None, help="shipped campaign name (default: the default campaign)")
