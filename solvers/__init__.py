@@ -6,7 +6,7 @@ The package namespace holds the interface only; built-in solvers live in their o
 optional dependency only affects the solver that needs it.
 """
 
-from solvers._params import ParameterError
+from solvers.params import ParameterError
 from solvers.base import Deadline, Solver, SolverOutput, SolverSkipped
 from solvers.harness import run
 from solvers.problem import IsingProblem, ising_energies, ising_energy, sparsify

@@ -17,12 +17,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from solvers._params import ParameterError, check_time_limit, resolve_seed
-from solvers.component import Component
+from solvers.params import ParameterError, check_time_limit, resolve_seed
+from solvers.component import Component, display_label
 from solvers.problem import IsingProblem
 from solvers.result import Result
 
-__all__ = ["Solver", "SolverOutput", "Deadline", "ParameterError", "SolverSkipped", "check_problem"]
+__all__ = ["Solver", "SolverOutput", "Deadline", "ParameterError", "SolverSkipped", "check_problem", "check_run"]
 
 
 class SolverSkipped(ValueError):
@@ -34,6 +34,30 @@ def check_problem(problem) -> IsingProblem:
     if not isinstance(problem, IsingProblem):
         raise TypeError(f"expected an IsingProblem, got {type(problem).__name__}")
     return problem
+
+
+def check_run(solver, problem, time_limit=None) -> tuple[float | None, str | None]:
+    """The checks before any run, the one home of them: ``(time_limit, reason)``.
+
+    ``problem`` must be an :class:`IsingProblem` and ``time_limit`` None or > 0 seconds (else
+    ``TypeError`` / :class:`ParameterError`). ``reason`` is None when the solver takes the problem,
+    else why it declines: its ``skip(problem)``, a sparse problem for a solver that does not
+    declare ``accepts_sparse`` (also when ``skip`` is overridden), then, with a time limit, its
+    ``skip_time_limit(problem, time_limit)``. Used by :meth:`Solver.solve` and
+    :func:`solvers.harness.run` (so by ``solve``, campaigns and the kit); works for any object
+    with a ``solve`` method.
+    """
+    check_problem(problem)
+    time_limit = check_time_limit(time_limit)
+    skip = getattr(solver, "skip", None)
+    skipped, reason = skip(problem) if skip is not None else (False, "")
+    if not skipped and problem.is_sparse and not getattr(solver, "accepts_sparse", False):
+        skipped, reason = True, (f"{display_label(solver)} needs a dense Q; this problem is sparse "
+                                 f"({problem.nnz} stored entries)")
+    skip_time_limit = getattr(solver, "skip_time_limit", None)
+    if not skipped and time_limit is not None and skip_time_limit is not None:
+        skipped, reason = skip_time_limit(problem, time_limit)
+    return time_limit, (reason if skipped else None)
 
 
 class Deadline:
@@ -80,7 +104,13 @@ class SolverOutput:
     proven_optimal : bool
     lower_bound : float or None
     trace : list of (seconds, energy)
+        Seconds since the start of ``_solve`` (``deadline.elapsed()``), in order, and the best
+        energy found by then (never below the final one).
     info : dict
+        JSON-able details (numbers, strings, lists, dicts).
+    read_spins : (m, n) array of ±1, optional
+        Each read's spins (samplers): their energies are recomputed by the harness and become the
+        run's per-read results.
     """
 
     spins: np.ndarray
@@ -89,6 +119,7 @@ class SolverOutput:
     lower_bound: float | None = None
     trace: list = field(default_factory=list)
     info: dict = field(default_factory=dict)
+    read_spins: np.ndarray | None = None
 
 
 class Solver(Component):
@@ -138,7 +169,8 @@ class Solver(Component):
         one read or one matrix–vector pass) that is not expected to fit. The estimate is a
         priori — from n, the stored entries and the parameters at stated rates — not measured,
         so the decision does not depend on the machine's load. Called by :meth:`solve` and
-        :func:`solvers.harness.run` after :meth:`skip`, only with a time limit. Default: never.
+        :func:`solvers.harness.run` (through :func:`check_run`) after :meth:`skip`, only with a
+        time limit. Default: never.
         """
         return False, ""
 
@@ -168,15 +200,9 @@ class Solver(Component):
         SolverSkipped
             If :meth:`skip` declines the problem.
         """
-        check_problem(problem)
-        time_limit = check_time_limit(time_limit)
+        time_limit, reason = check_run(self, problem, time_limit)
         seed = resolve_seed(seed)
-        skipped, reason = self.skip(problem)
-        if not skipped and problem.is_sparse and not self.accepts_sparse:  # also when skip() is overridden
-            skipped, reason = Solver.skip(self, problem)
-        if not skipped and time_limit is not None:
-            skipped, reason = self.skip_time_limit(problem, time_limit)
-        if skipped:
+        if reason is not None:
             raise SolverSkipped(reason)
         deadline = Deadline(time_limit)
         if problem.n == 0:
@@ -198,6 +224,7 @@ class Solver(Component):
             trace=output.trace,
             info=info,
             solver=self.label,
+            read_spins=None if output.read_spins is None else np.asarray(output.read_spins, dtype=np.int8),
         )
 
     def _solve(self, problem: IsingProblem, *, seed: int, deadline: Deadline) -> SolverOutput:

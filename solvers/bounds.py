@@ -43,7 +43,7 @@ import scipy.sparse.linalg
 from threadpoolctl import threadpool_limits
 
 from solvers._bounds_kernel import mixing_sweeps
-from solvers._params import check_int, check_float
+from solvers.params import check_int, check_float
 from solvers.base import check_problem
 from solvers.memory import require_memory
 from solvers.problem import IsingProblem

@@ -3,7 +3,8 @@
 A component has a registry ``name``, takes **every parameter as an explicit keyword-only
 argument** of ``__init__`` stored under the same attribute name (scikit-learn's rule, so
 :meth:`Component.get_params` and :meth:`Component.with_params` work), refuses unknown parameters
-with one clear message (dimod's rule), is labelled BenchOpt style (``neal[num_reads=200]``, the
+with one clear message (dimod's rule), checks each given value against its type hint and
+``Range`` before ``__init__`` runs (:mod:`solvers.params`), is labelled BenchOpt style (``neal[num_reads=200]``, the
 parameters that differ from their defaults) and declares the modules it ``requires``, so a
 registry can list it as "unavailable: reason" instead of failing. ``solvers`` imports nothing from
 ``qubo_bench``, so the base lives here; ``qubo_bench.orienters.base.Orienter`` subclasses it.
@@ -18,7 +19,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from solvers._params import ParameterError
+from solvers.params import ParameterError, check_hinted, parameter_hints
 
 __all__ = ["Component", "component_label", "display_label"]
 
@@ -80,6 +81,7 @@ class Component:
                     f"argument (after '*'); {param.name!r} is not"
                 )
         allowed = tuple(p.name for p in _keyword_parameters(init))
+        hints = {}  # resolved at the first construction: the hints may name things defined later
 
         @functools.wraps(init)
         def checked_init(self, *args, **params):
@@ -92,6 +94,10 @@ class Component:
                 raise ParameterError(
                     f"{type(self).kind} {label!r} has no parameter {unknown[0]!r}; its parameters are: {known}"
                 )
+            if not hints:
+                hints.update(parameter_hints(init) or {"": None})
+            owner = type(self).name or type(self).__name__
+            params = {k: check_hinted(owner, k, v, hints[k]) if k in hints else v for k, v in params.items()}
             init(self, **params)
 
         checked_init._checks_parameters = True

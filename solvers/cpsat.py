@@ -31,7 +31,7 @@ from fractions import Fraction
 import numpy as np
 from ortools.sat.python import cp_model
 
-from solvers._params import ParameterError, check_bool, check_float, check_int
+from solvers.params import ParameterError, check_bool, check_float, check_int
 from solvers.base import Deadline, Solver, SolverOutput
 from solvers.memory import InsufficientMemory, format_bytes, require_memory
 from solvers.problem import IsingProblem

@@ -307,7 +307,7 @@ class SamplerSolver(Solver):
         status = "timeout" if num_reads is not None and reads_done < num_reads else "ok"
         info = {"read_energies": energies.tolist(), "reads_done": reads_done, "chunks": len(chunks),
                 "timing": {"bqm_seconds": bqm_seconds}}
-        return SolverOutput(samples[best], status, False, None, trace, info)
+        return SolverOutput(samples[best], status, False, None, trace, info, read_spins=samples)
 
 
 def random_states(seed: int, num_reads: int, n: int) -> np.ndarray:

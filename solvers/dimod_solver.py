@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 
-from solvers._params import ParameterError, check_int
+from solvers.params import ParameterError, check_int
 from solvers.dimod_sampling import SamplerSolver
 
 __all__ = ["DimodSolver"]

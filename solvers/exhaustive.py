@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solvers._params import check_float, check_int
+from solvers.params import check_float, check_int
 from solvers.base import Deadline, Solver, SolverOutput
 from solvers.problem import IsingProblem
 

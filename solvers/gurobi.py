@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from solvers._params import check_bool, check_float, check_int, check_choice
+from solvers.params import check_bool, check_float, check_int, check_choice
 from solvers.base import Deadline, Solver, SolverOutput
 from solvers.problem import IsingProblem
 

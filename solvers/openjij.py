@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solvers._params import check_float, check_int
+from solvers.params import check_float, check_int
 from solvers.base import Deadline, SolverOutput
 from solvers.dimod_sampling import SamplerSolver, sample_in_chunks
 from solvers.problem import IsingProblem

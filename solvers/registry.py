@@ -16,6 +16,7 @@ import importlib.metadata
 from dataclasses import dataclass, field
 
 from solvers.base import Solver
+from solvers.plugins import build_plugin, is_plugin_name, load_plugin_class
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -159,7 +160,13 @@ def solver_info(name: str) -> SolverInfo:
 
 
 def get_solver_class(name: str) -> type:
-    """The class of solver ``name``; raises if unknown or unavailable (with the reason)."""
+    """The class of solver ``name``; raises if unknown or unavailable (with the reason).
+
+    A name with a colon is a plugin (``module:Class`` or ``path/to/file.py:Class``), loaded by
+    :func:`solvers.plugins.load_plugin_class`.
+    """
+    if is_plugin_name(name):
+        return load_plugin_class(name, Solver, "solver")
     entry = solver_info(name)
     if not entry.available:
         raise SolverUnavailableError(f"solver {name!r} is unavailable: {entry.reason}")
@@ -167,7 +174,14 @@ def get_solver_class(name: str) -> type:
 
 
 def make_solver(name: str, **params) -> Solver:
-    """An instance of solver ``name`` with ``params`` (unknown parameters are refused)."""
+    """An instance of solver ``name`` with ``params`` (unknown parameters are refused).
+
+    ``name`` is a registry name or a plugin (``module:Class``, ``path/to/file.py:Class``): the
+    one way every command and campaign builds a solver. A plugin that fails to import or whose
+    ``__init__`` raises gives a :class:`solvers.plugins.PluginError` (one line).
+    """
+    if is_plugin_name(name):
+        return build_plugin(name, Solver, params, "solver")
     return get_solver_class(name)(**params)
 
 

@@ -8,12 +8,17 @@ import numpy as np
 
 from solvers.json_values import json_safe
 
-__all__ = ["Result", "STATUSES"]
+__all__ = ["Result", "STATUSES", "SOLVER_STATUSES"]
 
 #: ``ok``: finished normally; ``timeout``: stopped by the time limit (best spins so far);
-#: ``error``: the solver raised (message in ``info['error']``); ``skipped``: the solver declined
-#: the problem (reason in ``info['reason']``). The last two carry no spins.
-STATUSES = ("ok", "timeout", "error", "skipped")
+#: ``failed``: the solver returned, but the harness's checks proved one of its claims false (an
+#: energy that is NaN or not its spins', bad spins, a bound above its energy: the message in
+#: ``info['error']``; its spins, when valid, are kept but never scored); ``error``: the solver
+#: raised (message in ``info['error']``); ``skipped``: the solver declined the problem (reason in
+#: ``info['reason']``). The last two carry no spins.
+STATUSES = ("ok", "timeout", "failed", "error", "skipped")
+#: The statuses a solver itself may return with its spins; the others are the harness's verdicts.
+SOLVER_STATUSES = ("ok", "timeout")
 
 
 @dataclass
@@ -29,7 +34,7 @@ class Result:
         recomputed by :func:`solvers.harness.run` from the problem.
     wall_time : float
         Seconds.
-    status : {"ok", "timeout", "error", "skipped"}
+    status : {"ok", "timeout", "failed", "error", "skipped"}
     proven_optimal : bool
         The solver proved ``energy`` is the minimum.
     lower_bound : float or None
@@ -40,6 +45,10 @@ class Result:
         Solver-specific details (seed used, per-read energies, degeneracy, gap, …).
     solver : str
         Name of the solver that produced it.
+    read_spins : (m, n) int8, optional
+        The spins of each read, for solvers that make several (samplers). Only with them does the
+        harness count per-read results: it recomputes their energies into ``info['read_energies']``
+        and does not keep the array itself. Not part of :meth:`to_dict`.
     """
 
     spins: np.ndarray
@@ -51,6 +60,7 @@ class Result:
     trace: list = field(default_factory=list)
     info: dict = field(default_factory=dict)
     solver: str = ""
+    read_spins: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         if self.status not in STATUSES:

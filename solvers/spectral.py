@@ -36,7 +36,7 @@ import scipy.linalg
 import scipy.sparse.linalg
 from threadpoolctl import threadpool_limits
 
-from solvers._params import check_bool, check_choice, check_int
+from solvers.params import check_bool, check_choice, check_int
 from solvers.memory import require_memory
 from solvers.base import Deadline, Solver, SolverOutput
 from solvers.harness import canonical_minimizer

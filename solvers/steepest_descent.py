@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from solvers._params import check_bool, check_int
+from solvers.params import check_bool, check_int
 from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, random_states, sample_in_chunks
 
 __all__ = ["SteepestDescentSolver", "DESCENT_UPDATE_RATE"]

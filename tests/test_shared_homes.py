@@ -15,7 +15,7 @@ from qubo_bench.cli import main
 from qubo_bench.orienters import ORIENTERS, get_orienter
 from qubo_bench.scoring import format_table
 from qubo_bench.values import csv_cell, json_safe, text_cell
-from solvers._params import ParameterError
+from solvers.params import ParameterError
 from solvers.component import Component
 from solvers.random_problems import random_ising_problem
 

@@ -43,6 +43,7 @@ def test_energy_is_recomputed_and_lies_flagged():
     assert result.energy == pytest.approx(problem.energy(np.ones(6)))
     assert result.info["solver_energy"] == pytest.approx(result.energy - 5.0)
     assert result.info["energy_mismatch"] == pytest.approx(-5.0)
+    assert result.status == "failed" and "but its spins' energy is" in result.info["error"]
     assert "bound_violation" not in result.info  # the claimed bound is below the true energy
     honest = run(Fixed(), problem, seed=0)
     assert "energy_mismatch" not in honest.info and honest.wall_time >= honest.info["solver_wall_time"]
@@ -60,7 +61,7 @@ def test_errors_and_skips_become_results_or_propagate():
         run(Fixed(), random_problem(51, seed=3), catch_errors=False)
 
 
-def test_bad_spins_are_an_error():
+def test_bad_spins_fail_the_run():
     problem = random_problem(4, seed=4)
 
     class Zeros(Fixed):
@@ -69,7 +70,7 @@ def test_bad_spins_are_an_error():
         def solve(self, problem, *, time_limit=None, seed=None):
             return Result(np.zeros(0, np.int8), 0.0, 0.0)
 
-    assert run(Zeros(), problem).status == "error"
+    assert run(Zeros(), problem).status == "failed"
     assert "shape" in run(Zeros(), problem).info["error"]
 
 

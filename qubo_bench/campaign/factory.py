@@ -9,46 +9,25 @@ from __future__ import annotations
 __all__ = ["build_solver"]
 
 
-def _import_plugin(path: str):
-    import importlib
-
-    from qubo_bench.errors import InputError
-
-    module_name, _, attribute = path.partition(":")
-    if not module_name or not attribute:
-        raise InputError(f"plugin {path!r} must be written module:Class")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise InputError(f"plugin {path!r}: cannot import {module_name} ({exc})") from None
-    try:
-        return getattr(module, attribute)
-    except AttributeError:
-        raise InputError(f"plugin {path!r}: {module_name} has no attribute {attribute}") from None
-
-
 def build_solver(kind: str, name: str, params: dict):
     """The solver or orienter ``name`` with keyword ``params``.
 
     ``name`` is a registry name (``solvers.registry`` for solvers, ``qubo_bench.orienters`` for
-    orienters) or an import path ``module:Class`` (the class is called with ``params``).
+    orienters) or a plugin ``module:Class`` / ``path/to/file.py:Class``, loaded by the one plugin
+    loader (:mod:`solvers.plugins`).
 
     Raises
     ------
-    InputError
-        Unknown name, plugin that cannot be imported, or parameters it does not take.
+    ValueError
+        Unknown name, plugin that cannot be imported or built, or parameters it does not take
+        (one line each).
     """
-    from qubo_bench.errors import InputError
-
-    if ":" in name:
-        cls = _import_plugin(name)
-        try:
-            return cls(**params)
-        except TypeError as exc:
-            raise InputError(f"plugin {name!r}: bad parameters ({exc})") from None
     if kind == "orienter":
-        from qubo_bench.orienters import get_orienter
+        from qubo_bench.orienters import Orienter, get_orienter
+        from solvers.plugins import build_plugin, is_plugin_name
 
+        if is_plugin_name(name):
+            return build_plugin(name, Orienter, params, "orienter")
         return get_orienter(name, **params)
     from solvers.registry import make_solver
 

@@ -12,7 +12,7 @@ from qubo_bench.orienters.energy_orienters import AutoOrienter, DirichletOriente
 from qubo_bench.orienters.igl_outward import IglOrientOutward
 from qubo_bench.orienters.ray_visibility import RayVisibility
 from qubo_bench.orienters.trimesh_normals import TrimeshFixNormals
-from solvers._params import ParameterError
+from solvers.params import ParameterError
 
 __all__ = ["Orienter", "OrientResult", "ORIENTERS", "get_orienter", "available_orienters"]
 
