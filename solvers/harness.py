@@ -44,12 +44,16 @@ from solvers.problem import IsingProblem
 from solvers.result import SOLVER_STATUSES, Result
 
 __all__ = ["run", "checked_result", "check_trace", "recompute_tolerance", "canonical_spins", "canonical_minimizer",
-           "OVERRUN_FRACTION", "OVERRUN_SECONDS", "overrun_slack", "overrun_seconds"]
+           "HarnessWarning", "OVERRUN_FRACTION", "OVERRUN_SECONDS", "overrun_slack", "overrun_seconds"]
 
 #: A run overruns its time limit T when its wall time exceeds T + OVERRUN_FRACTION·T + OVERRUN_SECONDS
 #: (10 % + 1 s: a start-up, a last read or a busy core fit, a solver that ignores its limit does not).
 OVERRUN_FRACTION = 0.1
 OVERRUN_SECONDS = 1.0
+
+
+class HarnessWarning(UserWarning):
+    """A run the harness kept with a flag: over its time limit, or with an untrusted claim dropped."""
 
 
 def recompute_tolerance(problem: IsingProblem) -> float:

@@ -22,10 +22,17 @@ import time
 
 from qubo_bench.campaign.framing import FRAME_HEADER, encode_frame
 
-__all__ = ["Sandbox", "run_sandboxed", "DEFAULT_SETUP_LIMIT", "THREAD_VARIABLES"]
+__all__ = ["Sandbox", "run_sandboxed", "hard_limit_of", "DEFAULT_SETUP_LIMIT", "UNTIMED_HARD_LIMIT", "THREAD_VARIABLES"]
 
 #: Seconds a worker may take to start, build the solver and warm it up (JIT compilation).
 DEFAULT_SETUP_LIMIT = 300.0
+#: Hard wall-clock limit (seconds) of a one-off solve given no time limit: ``solve`` always has one.
+UNTIMED_HARD_LIMIT = 600.0
+
+
+def hard_limit_of(time_limit: float | None) -> float:
+    """The hard wall-clock limit of a one-off run: 2T + 10 s with a time limit T, else :data:`UNTIMED_HARD_LIMIT`."""
+    return UNTIMED_HARD_LIMIT if time_limit is None else 2.0 * time_limit + 10.0
 #: Environment variables that bound the threads of numerical libraries in a worker.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
@@ -208,7 +215,11 @@ class Sandbox:
         except TimeoutError:
             elapsed = time.monotonic() - started
             self.kill()
+            from solvers.harness import overrun_seconds
+
+            over = overrun_seconds(elapsed, task.get("time_limit"))
             return {"status": "timeout", "wall_time": elapsed, "environment": self.environment,
+                    "info": {} if over is None else {"overrun_seconds": over},
                     "message": f"killed after {elapsed:.3g} s (hard wall-clock limit {task['hard_limit']:g} s)"}
         except (_Killed, EOFError):
             return self._died("during the run")

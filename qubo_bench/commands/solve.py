@@ -24,7 +24,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--time-limit", type=float, default=None, metavar="T", help="seconds")
     parser.add_argument("--hard-limit", type=float, default=None, metavar="H",
                         help="wall-clock seconds after which the solver's process is killed "
-                        "(default 2T + 10 with --time-limit T, else none)")
+                        "(default 2T + 10 with --time-limit T, else 600)")
     parser.add_argument("--setup-limit", type=float, default=None, metavar="S",
                         help="seconds the solver's process may take to start (default 300)")
     parser.add_argument("--seed", type=int, default=None, metavar="S", help="random seed in [0, 2**32)")
@@ -93,35 +93,39 @@ def _limit(flag: str, value):
 
 
 def run(args) -> int:
+    import warnings
+
     from qubo_bench.campaign.factory import build_solver
-    from qubo_bench.campaign.sandbox import DEFAULT_SETUP_LIMIT, run_sandboxed
+    from qubo_bench.campaign.sandbox import DEFAULT_SETUP_LIMIT, hard_limit_of, run_sandboxed
     from qubo_bench.problem_files import load_problem
+    from solvers.harness import HarnessWarning, overrun_slack
 
     params = parse_params(args.param)
     time_limit = _limit("--time-limit", args.time_limit)
-    hard_limit = _limit("--hard-limit", args.hard_limit)
+    hard_limit = _limit("--hard-limit", args.hard_limit) or hard_limit_of(time_limit)
     setup_limit = _limit("--setup-limit", args.setup_limit) or DEFAULT_SETUP_LIMIT
-    if hard_limit is None and time_limit is not None:
-        hard_limit = 2.0 * time_limit + 10.0
-    if hard_limit is not None and time_limit is not None and hard_limit < time_limit:
+    if time_limit is not None and hard_limit < time_limit:
         raise InputError(f"--hard-limit {hard_limit:g} is below --time-limit {time_limit:g}")
-    solver = build_solver("solver", args.solver, params)  # unknown names, bad parameters: fail here, at once
+    build_solver("solver", args.solver, params)  # unknown names, bad parameters: fail here, before any work
     problem = load_problem(args.problem, index=args.index, method=args.method, eps=args.eps)
-    skipped, reason = solver.skip(problem)
-    if not skipped and time_limit is not None and hasattr(solver, "skip_time_limit"):
-        skipped, reason = solver.skip_time_limit(problem, time_limit)
-    if skipped:
-        raise InputError(f"solver {args.solver!r} cannot solve this problem: {reason}")
     # The solver runs in a worker process: a hang is killed at the hard limit, a crash cannot
-    # take this process with it.
+    # take this process with it. The harness there decides a skip and checks every claim.
     outcome = run_sandboxed(problem, args.solver, params, seed=args.seed, time_limit=time_limit,
                             hard_limit=hard_limit, setup_limit=setup_limit)
     result = outcome.get("result")
     if result is None:
         what = "timed out" if outcome["status"] == "timeout" else "failed"
         raise InputError(f"solver {args.solver!r} {what}: {outcome.get('message') or outcome['status']}")
-    if result.status == "error":
-        raise InputError(f"solver {args.solver!r} failed: {result.info.get('error', 'unknown error')}")
+    if result.status == "skipped":
+        raise InputError(f"solver {args.solver!r} cannot solve this problem: {result.info.get('reason')}")
+    if result.status in ("error", "failed"):
+        raise InputError(f"solver {args.solver!r} {result.status}: {result.info.get('error', 'unknown error')}")
+    if result.info.get("overrun_seconds") is not None:
+        warnings.warn(f"solver {args.solver!r} ran {result.wall_time:.3g} s with --time-limit {time_limit:g} "
+                      f"(more than the allowed slack of {overrun_slack(time_limit):.3g} s over it)", HarnessWarning)
+    for key in ("trace_dropped", "read_energies_dropped"):
+        if key in result.info:
+            warnings.warn(f"solver {args.solver!r}: {result.info[key]}", HarnessWarning)
     if args.json:
         payload = {"problem": problem.name, "problem_hash": problem.content_hash(), **result.to_dict()}
         print(json.dumps(payload))

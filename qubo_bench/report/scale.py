@@ -192,7 +192,7 @@ def best_energy_rows(runs, instances) -> list:
             "solver": solver,
             "runs": len(group),
             "declined": sum(r.get("status") == "skipped" for r in group),
-            "failed": sum(r.get("status") == "error" or (r.get("status") == "timeout" and r.get("energy") is None)
+            "failed": sum(r.get("status") in ("failed", "error") or (r.get("status") == "timeout" and r.get("energy") is None)
                           for r in group),
             "best_energy": best,
             "reference_energy": group[0].get("reference_energy", math.nan),

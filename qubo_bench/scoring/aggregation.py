@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qubo_bench.scoring.metrics import (
+    FAILURE_STATUSES,
     SOLUTION_STATUSES,
     bootstrap_time_to_solution,
     reference_tolerance,
@@ -193,11 +194,13 @@ def instance_table(scored_runs, instances, optima) -> list:
 def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> list:
     """One row per (instance, solver): success probability, TTS99 with CI, median time, proofs.
 
-    For samplers that report every read's energy (``info["read_energies"]``, e.g. neal), the
-    rows also give ``read_success_probability`` and ``tts99_reads`` (TTS99 counted in reads, each
+    For samplers whose every read the harness verified (``info["read_energies"]`` recomputed from
+    the spins of each read, ``info["reads_verified"]``, e.g. neal), the rows also give
+    ``read_success_probability`` and ``tts99_reads`` (TTS99 counted in reads, each
     costing the run time divided by the reads); NaN for other solvers.
 
-    Skipped runs are left out. Errors are counted but left out of the statistics; hard timeouts
+    Skipped runs are left out. Errors and failed runs (``errors``, ``failed``) are counted but
+    left out of the statistics; ``overruns`` counts the runs flagged as over their time limit; hard timeouts
     count as unsuccessful runs that took their whole time. The bootstrap of every row uses
     ``seed``, so the table is deterministic.
     """
@@ -208,7 +211,7 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
         groups[(run["instance_key"], run["solver"])].append(run)
     rows = []
     for (key, solver), runs in sorted(groups.items(), key=lambda kv: kv[0]):
-        valid = [r for r in runs if r.get("status") != "error"]
+        valid = [r for r in runs if r.get("status") not in FAILURE_STATUSES]
         times = np.array([float(r.get("wall_time") or 0.0) for r in valid])
         successes = np.array([bool(r.get("reached")) for r in valid])
         p = success_probability(successes)
@@ -229,6 +232,8 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
             "kind": first.get("kind", "solver"),
             "runs": len(runs),
             "errors": sum(r.get("status") == "error" for r in runs),
+            "failed": sum(r.get("status") == "failed" for r in runs),
+            "overruns": sum((r.get("info") or {}).get("overrun_seconds") is not None for r in runs),
             "timeouts": sum(r.get("status") == "timeout" for r in runs),
             "success_probability": p,
             "tts99": tts,
@@ -249,14 +254,16 @@ def _per_read_statistics(runs, reference, scale) -> tuple[float, float]:
     """Success probability per read and TTS99 by reads, for samplers that report every read.
 
     A run of a sampler such as neal is many independent reads; ``info["read_energies"]`` lists
-    their energies (as the solver reports them). With r reads per run and run time t, a read
-    costs t/r, so TTS99 = (t/r)·ln(0.01)/ln(1 − p_read). NaN when any run lacks read energies.
+    their energies, recomputed by the harness from each read's spins (``info["reads_verified"]``;
+    a solver's own per-read energies never count). With r reads per run and run time t, a read
+    costs t/r, so TTS99 = (t/r)·ln(0.01)/ln(1 − p_read). NaN when any run lacks verified reads.
     """
     if not runs or reference is None or not math.isfinite(reference):
         return math.nan, math.nan
     successes, per_read_times = [], []
     for run in runs:
-        energies = (run.get("info") or {}).get("read_energies")
+        info = run.get("info") or {}
+        energies = info.get("read_energies") if info.get("reads_verified") else None
         if not energies or run.get("status") not in SOLUTION_STATUSES:
             return math.nan, math.nan
         successes += [reached_reference(float(e), reference, scale) for e in energies if e is not None]
@@ -289,7 +296,7 @@ def summary_table(scored_runs, instances, optima, *, n_boot: int = 200, seed: in
             wrong_by_family[row["family"]].append(row["argmin_differs_from_truth"])
     runs_by_group = defaultdict(list)
     for run in scored_runs:
-        if run.get("status") not in ("skipped", "error"):
+        if run.get("status") not in ("skipped", *FAILURE_STATUSES):
             runs_by_group[(run.get("family"), run["solver"])].append(run)
     pairs_by_group = defaultdict(list)
     for row in per_pair:

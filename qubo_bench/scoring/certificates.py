@@ -137,7 +137,7 @@ def certificate_rows(scored_runs, instances, optima) -> list:
     for (family, n), keys in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1] or 0)):
         bounded, by_bound, certified, gaps, times = 0, 0, 0, [], []
         exact = [r for k in keys for r in runs_by_instance[k]
-                 if r.get("solver_name") in EXACT_SOLVERS and r.get("status") not in ("skipped", "error")]
+                 if r.get("solver_name") in EXACT_SOLVERS and r.get("status") not in ("skipped", "failed", "error")]
         for key in keys:
             inst, ref = instances[key], optima.get(key)
             bound = _bound_of(inst)

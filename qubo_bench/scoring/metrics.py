@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-__all__ = ["ENERGY_RTOL", "ENERGY_ATOL", "TTS_TARGET", "SOLUTION_STATUSES", "energy_scale", "reference_tolerance",
+__all__ = ["ENERGY_RTOL", "ENERGY_ATOL", "TTS_TARGET", "SOLUTION_STATUSES", "FAILURE_STATUSES", "energy_scale", "reference_tolerance",
            "relative_gap", "reached_reference", "success_probability", "time_to_solution",
            "bootstrap_time_to_solution"]
 
@@ -32,6 +32,10 @@ TTS_TARGET = 0.99
 #: Statuses whose energy is a valid solution (a solver that honoured its own time limit reports
 #: ``timeout`` together with the best solution it found).
 SOLUTION_STATUSES = ("ok", "timeout")
+#: Statuses of runs that ended without a result to score: ``failed`` (the harness proved a claim
+#: false, :mod:`solvers.harness`) and ``error`` (the solver raised or its process died). They are
+#: counted, with their messages, but left out of the statistics.
+FAILURE_STATUSES = ("failed", "error")
 
 
 def energy_scale(problem, h=None) -> float:
