@@ -10,7 +10,12 @@ Modelled on scikit-learn's ``check_estimator``/``parametrize_with_checks`` and d
         check(solver)
 
 Each check takes a solver instance, does not modify it, and raises ``AssertionError`` with a
-message saying what is wrong. Problems are generated from fixed seeds; optima come from a plain
+message saying what is wrong (:func:`check_conformance` turns any other exception a check meets
+into an ``AssertionError`` naming the check, chained to the original). Every solve a check makes
+also passes the harness's verdict (:func:`solvers.harness.checked_result`): a claimed energy that
+is NaN or not the spins' energy, per-read energies without the spins of each read, a trace that
+is not finite, not ordered within the run's time or below the final energy, fail the check with
+the harness's message. Problems are generated from fixed seeds; optima come from a plain
 numpy enumeration (:func:`enumerate_minimum`), independent of the exhaustive solver.
 """
 
@@ -18,11 +23,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 
 import numpy as np
 
 from solvers.component import display_label
-from solvers.harness import recompute_tolerance, run
+from solvers.harness import checked_result, overrun_seconds, overrun_slack, recompute_tolerance, run
 from solvers.problem import IsingProblem
 from solvers.random_problems import random_ising_problem
 from solvers.result import STATUSES
@@ -35,11 +41,11 @@ __all__ = [
     "check_sparse_problem",
 ]
 
-#: Seconds given to the time-limit check, and the slack allowed beyond it. The slack is
-#: generous on purpose (an order, not a speed: the check's problems take minutes when the limit
-#: is ignored), so that the check passes on a machine whose cores are all busy.
-TIME_LIMIT = 0.5
-TIME_SLACK = 4.0
+#: Seconds given to the time-limit check. The run may exceed it by the harness's overrun slack
+#: (:func:`solvers.harness.overrun_slack`: 10 % + 1 s, 1.06 s here), so a solver that runs 3× its
+#: limit (1.8 s) fails, while a busy machine's delays fit; the check's problems take minutes when
+#: the limit is ignored.
+TIME_LIMIT = 0.6
 
 
 def random_problem(n: int, *, seed: int, kind: str = "gaussian", linear: bool = True, offset: float = 0.0) -> IsingProblem:
@@ -76,8 +82,16 @@ def enumerate_minimum(problem: IsingProblem) -> tuple[float, int, np.ndarray]:
 
 
 def _solve(solver, problem, **kwargs):
+    """``solver.solve(problem)``, asserting that the harness would keep everything it claims."""
+    start = time.perf_counter()
     result = solver.solve(problem, **kwargs)
-    assert result.status in STATUSES, f"{display_label(solver)}: status {result.status!r} is not one of {STATUSES}"
+    wall_time = time.perf_counter() - start
+    name = display_label(solver)
+    assert result.status in STATUSES, f"{name}: status {result.status!r} is not one of {STATUSES}"
+    verdict = checked_result(problem, result, wall_time=wall_time, time_limit=kwargs.get("time_limit"), name=name)
+    assert verdict.status != "failed", f"{name}: {verdict.info['error']} ({problem.name})"
+    for key in ("trace_dropped", "read_energies_dropped"):
+        assert key not in verdict.info, f"{name}: {verdict.info[key]} ({problem.name})"
     return result
 
 
@@ -217,9 +231,8 @@ def check_time_limit_honoured(solver):
 
     Uses dense problems of n = 34 (too big to enumerate in time) and n = 400 (neal's defaults
     need tens of seconds, CP-SAT cannot prove it, tabu's restarts take minutes). A solver may
-    decline a problem (``skip``). The slack (:data:`TIME_SLACK`, several times the limit) absorbs
-    a busy machine, not a solver that ignores its limit: the check asserts an order (the run
-    ends long before the unlimited work would), not a speed.
+    decline a problem (``skip``). The run may exceed :data:`TIME_LIMIT` by the harness's overrun
+    slack (10 % + 1 s), which absorbs a busy machine but not a solver that runs 3× its limit.
     """
     warm_up = getattr(solver, "warm_up", None)
     if warm_up is not None:
@@ -229,9 +242,10 @@ def check_time_limit_honoured(solver):
         if result.status == "skipped":
             continue
         assert result.status != "error", f"{display_label(solver)}: failed under a time limit: {result.info.get('error')}"
-        allowed = TIME_LIMIT + TIME_SLACK
-        assert result.wall_time <= allowed, (
-            f"{display_label(solver)}: ran {result.wall_time:.2f} s with time_limit={TIME_LIMIT} s (n = {problem.n})"
+        assert result.status != "failed", f"{display_label(solver)}: {result.info['error']} (n = {problem.n})"
+        assert overrun_seconds(result.wall_time, TIME_LIMIT) is None, (
+            f"{display_label(solver)}: ran {result.wall_time:.2f} s with time_limit={TIME_LIMIT} s, more than "
+            f"{overrun_slack(TIME_LIMIT):.2f} s over it (n = {problem.n})"
         )
         _assert_valid_spins(solver, problem, result)
         assert math.isfinite(result.energy), f"{display_label(solver)}: no energy under a time limit"
@@ -272,9 +286,18 @@ CHECKS = (
 
 
 def check_conformance(solver, checks=CHECKS) -> None:
-    """Run every check on ``solver``; the first failure raises ``AssertionError``."""
+    """Run every check on ``solver``; the first failure raises ``AssertionError``.
+
+    Any other exception a check meets (the solver raised, or returned something malformed) is
+    raised as an ``AssertionError`` naming the solver and the check, chained to the original.
+    """
     for check in checks:
-        check(solver)
+        try:
+            check(solver)
+        except AssertionError:
+            raise
+        except Exception as exc:
+            raise AssertionError(f"{display_label(solver)}: {check.__name__} raised {type(exc).__name__}: {exc}") from exc
 
 
 def parametrize_with_checks(solvers, checks=CHECKS):

@@ -92,6 +92,7 @@ def run(args) -> int:
         outcome = run_campaign(campaign, store, executor, progress=not args.quiet, bounds_max_n=args.bounds)
         # This campaign's runs, under this campaign's labels.
         read = scoring.read_scored(store, references=campaign.references, labels=outcome.run_keys)
+    _warn_run_problems(read.scored)
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
     others = f", {outcome.by_others} being run by another runner on {args.db}" if outcome.by_others else ""
     line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "
@@ -116,3 +117,19 @@ def run(args) -> int:
         print(f"certified optimal by the lower bound on {certified} of {len(bounded)} instances with a bound")
     print(line)
     return 0
+
+
+def _warn_run_problems(runs) -> None:
+    """One warning line per distinct failure message and per solver with overruns (this campaign's runs)."""
+    import warnings
+
+    from qubo_bench import scoring
+    from solvers.harness import HarnessWarning
+
+    for row in scoring.failure_message_table(runs):
+        warnings.warn(f"{row['solver']}: {row['count']} {row['status']} run{'s' if row['count'] > 1 else ''}: "
+                      f"{row['message']}", HarnessWarning)
+    for row in scoring.run_problem_table(runs):
+        if row["overruns"]:
+            warnings.warn(f"{row['solver']}: {row['overruns']} of {row['runs']} runs over their time limit by more "
+                          "than 10 % + 1 s", HarnessWarning)

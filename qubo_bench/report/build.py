@@ -175,7 +175,8 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     detail = [tables.per_instance(results.scored, results.instances, results.optima),
               tables.per_solver_instance(results.pairs)]
     extra = [t for t in (tables.accuracy_by_method(results.runs, results.instances),
-                         tables.orienter_acceptance(results.runs, results.instances)) if t.rows]
+                         tables.orienter_acceptance(results.runs, results.instances),
+                         tables.run_problems(results.runs), tables.failure_messages(results.runs)) if t.rows]
     extra += certificate_tables.report_tables(results)
     written = {"tables": [], "figures": [], "galleries": []}
     for table in [summary, *extra, *detail, *campaign]:

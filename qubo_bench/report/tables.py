@@ -10,7 +10,8 @@ from qubo_bench import scoring
 from qubo_bench.report.writers import Column, Table
 
 __all__ = ["summary", "per_instance", "per_solver_instance", "campaign_instances", "campaign_solvers",
-           "environments", "params_text", "accuracy_by_method", "orienter_acceptance", "campaign_setup"]
+           "environments", "params_text", "accuracy_by_method", "orienter_acceptance", "campaign_setup",
+           "run_problems", "failure_messages"]
 
 #: The first columns of every table with a row per instance.
 _INSTANCE_KEY_COLUMNS = (Column("instance", "instance", ""), Column("family", "family", ""), Column("n", "n", "d"))
@@ -97,6 +98,45 @@ def per_solver_instance(pair_rows) -> Table:
             Column("accuracy_up_to_flip", "GT acc. (up to flip)", ".3f"),
         ],
         rows=pair_rows,
+    )
+
+
+# ------------------------------------------------------------------ what went wrong
+
+
+def run_problems(runs) -> Table:
+    """Per solver with problems: :func:`qubo_bench.scoring.run_problem_table` (no rows: none)."""
+    return Table(
+        name="run_problems",
+        title="Runs that did not count, or counted with a flag, per solver.",
+        columns=[
+            Column("solver", "solver", ""),
+            Column("runs", "runs", "d"),
+            Column("failed", "failed checks", "d"),
+            Column("errors", "errors", "d"),
+            Column("killed", "killed at the hard limit", "d"),
+            Column("overruns", "over the time limit", "d"),
+            Column("traces_dropped", "traces dropped", "d"),
+            Column("reads_dropped", "read energies dropped", "d"),
+        ],
+        rows=scoring.run_problem_table(runs),
+        notes=["failed: the harness proved a claim false (an energy that is NaN or not its spins', bad spins, a "
+               "bound above the energy, per-read energies not their spins'); failed and error runs are left out "
+               "of every statistic. Over the time limit: wall time above the limit by more than 10 % + 1 s "
+               "(depends on the machine's load). Dropped: a trace that is not finite, not ordered within the run "
+               "or below the final energy, or per-read energies without the spins of each read; the run counts, "
+               "the claim does not."],
+    )
+
+
+def failure_messages(runs) -> Table:
+    """Each distinct failure message per solver with its count: :func:`qubo_bench.scoring.failure_message_table`."""
+    return Table(
+        name="failure_messages",
+        title="Distinct failure messages per solver, with their counts.",
+        columns=[Column("solver", "solver", ""), Column("status", "status", ""), Column("count", "runs", "d"),
+                 Column("message", "message", "")],
+        rows=scoring.failure_message_table(runs),
     )
 
 
