@@ -46,6 +46,9 @@ class Sleeper(Solver):
     def __init__(self, *, factor: float = 3.0, extra: float = 0.0):
         self.factor, self.extra = factor, extra
 
+    def warm_up(self):  # nothing to compile: no practice run that would sleep too
+        pass
+
     def _solve(self, problem, *, seed, deadline):
         time.sleep(self.factor * (deadline.time_limit or 0.0) + self.extra)
         return SolverOutput(np.ones(problem.n, np.int8), status="timeout" if deadline.time_limit else "ok")
