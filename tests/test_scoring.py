@@ -149,8 +149,8 @@ def test_per_read_statistics_for_samplers():
     instances = {"a": {"label": "a", "energy_scale": 10.0, "family": "fam", "n": 3, "has_truth": False}}
     runs = [
         _run("e", "exhaustive", -3.0, proven=True, t=0.5),
-        _run("s0", "neal", -3.0, t=2.0, info={"read_energies": [-3.0, -2.0, -3.0, -1.0]}),
-        _run("s1", "neal", -2.0, t=2.0, info={"read_energies": [-2.0, -2.0, -1.0, -2.0]}),
+        _run("s0", "neal", -3.0, t=2.0, info={"read_energies": [-3.0, -2.0, -3.0, -1.0], "reads_verified": True}),
+        _run("s1", "neal", -2.0, t=2.0, info={"read_energies": [-2.0, -2.0, -1.0, -2.0], "reads_verified": True}),
     ]
     scored, _ = scoring.score_runs(runs, instances)
     pairs = {r["solver"]: r for r in scoring.solver_instance_table(scored)}
@@ -159,6 +159,10 @@ def test_per_read_statistics_for_samplers():
     # A read costs 2.0 / 4 = 0.5 s.
     assert neal["tts99_reads"] == pytest.approx(0.5 * math.log(0.01) / math.log(0.75))
     assert math.isnan(pairs["exhaustive"]["tts99_reads"])
+    # Per-read energies the harness did not recompute from read spins never count.
+    del runs[2]["info"]["reads_verified"]
+    scored, _ = scoring.score_runs(runs, instances)
+    assert math.isnan({r["solver"]: r for r in scoring.solver_instance_table(scored)}["neal"]["tts99_reads"])
 
 
 def test_a_truth_that_ties_with_the_optimum_is_not_a_mismatch():
