@@ -125,6 +125,28 @@ def test_solve_exits_2_with_one_line_on_a_false_energy(problem_file, capsys, cls
     assert err.startswith("qubo-bench: error: ") and err.count("\n") == 1 and "failed" in err and words in err
 
 
+def test_solve_always_has_a_hard_limit(problem_file, monkeypatch, capsys):
+    from qubo_bench.campaign import sandbox
+
+    seen = {}
+
+    def fake(problem, name, params, **kwargs):
+        seen.update(kwargs)
+        return {"status": "error", "message": "not run"}
+
+    monkeypatch.setattr(sandbox, "run_sandboxed", fake)
+    assert main(["solve", problem_file, "--solver", "exhaustive"]) == 2
+    assert seen["hard_limit"] == sandbox.UNTIMED_HARD_LIMIT == 600.0 and seen["time_limit"] is None
+    assert main(["solve", problem_file, "--solver", "exhaustive", "--time-limit", "3"]) == 2
+    assert seen["hard_limit"] == 16.0
+
+
+def test_bound_refuses_a_solver_that_lies(problem_file, capsys):
+    assert main(["bound", problem_file, "--solver", "misbehaving_solvers:NanEnergy"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a finite number" in err
+
+
 def test_solve_warns_of_overruns_and_dropped_claims(problem_file, capsys):
     assert main(["solve", problem_file, "--solver", "misbehaving_solvers:Sleeper", "--time-limit", "0.05",
                  "--param", "factor=0", "--param", "extra=1.2", "--json"]) == 0

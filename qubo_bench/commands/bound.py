@@ -53,10 +53,10 @@ def run(args) -> int:
         from solvers.registry import make_solver
 
         solver = make_solver(args.solver, **parse_params(args.param))
-        skipped, reason = solver.skip(problem)
-        if skipped:
-            raise InputError(f"solver {args.solver!r} cannot solve this problem: {reason}")
+        # The harness decides a skip (SolverSkipped, one line) and checks every claim.
         result = run_solver(solver, problem, time_limit=args.time_limit, seed=args.seed, catch_errors=False)
+        if result.status == "failed":
+            raise InputError(f"solver {args.solver!r} failed: {result.info['error']}")
         spins = result.spins
         payload.update(solver=result.solver, energy=result.energy, solver_wall_time=result.wall_time)
     try:
