@@ -1,7 +1,5 @@
 """`qubo-bench new-solver NAME` writes a plugin package that passes the conformance kit as written."""
 
-import pytest
-
 from qubo_bench.cli import main
 from solvers.registry import make_solver
 from solvers.testing import check_conformance

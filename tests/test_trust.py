@@ -126,7 +126,7 @@ def test_solve_exits_2_with_one_line_on_a_false_energy(problem_file, capsys, cls
 
 
 def test_solve_always_has_a_hard_limit(problem_file, monkeypatch, capsys):
-    from qubo_bench.campaign import sandbox
+    from qubo_bench.sandbox import limits, one_off
 
     seen = {}
 
@@ -134,11 +134,11 @@ def test_solve_always_has_a_hard_limit(problem_file, monkeypatch, capsys):
         seen.update(kwargs)
         return {"status": "error", "message": "not run"}
 
-    monkeypatch.setattr(sandbox, "run_sandboxed", fake)
+    monkeypatch.setattr(one_off, "solve_in_sandbox", fake)
     assert main(["solve", problem_file, "--solver", "exhaustive"]) == 2
-    assert seen["hard_limit"] == sandbox.UNTIMED_HARD_LIMIT == 600.0 and seen["time_limit"] is None
+    assert seen["hard_limit"] == limits.NO_TIME_LIMIT_HARD_LIMIT == 600.0 and seen["time_limit"] is None
     assert main(["solve", problem_file, "--solver", "exhaustive", "--time-limit", "3"]) == 2
-    assert seen["hard_limit"] == 16.0
+    assert seen["hard_limit"] == limits.hard_limit(3.0)
 
 
 def test_bound_refuses_a_solver_that_lies(problem_file, capsys):

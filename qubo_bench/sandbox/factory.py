@@ -6,10 +6,10 @@ The schema builds each one once to check its parameters and read its defaults
 
 from __future__ import annotations
 
-__all__ = ["build_solver"]
+__all__ = ["build_component"]
 
 
-def build_solver(kind: str, name: str, params: dict):
+def build_component(kind: str, name: str, params: dict):
     """The solver or orienter ``name`` with keyword ``params``.
 
     ``name`` is a registry name (``solvers.registry`` for solvers, ``qubo_bench.orienters`` for
