@@ -174,7 +174,7 @@ def _claim_failures(problem, claimed, energy, info, tol) -> list:
         failures.append(f"its read spins have shape {read_spins.shape} or values other than ±1 "
                         f"(expected (reads, {problem.n}) of ±1)")
         return failures
-    energies = problem.energies(read_spins) if len(read_spins) else np.zeros(0)
+    energies = problem.energies(read_spins) if len(read_spins) else np.zeros(0)  # one pass over Q for all reads
     if claimed_reads is not None:
         claimed_reads = np.asarray(claimed_reads, dtype=np.float64).ravel()
         if claimed_reads.shape != energies.shape or not np.all(np.abs(claimed_reads - energies) <= tol):
