@@ -102,8 +102,9 @@ def load_plugin_class(target: str, base: type, what: str = "solver") -> type:
             raise PluginError(f"plugin {target!r}: {location} has no attribute {attribute}") from None
     if not (isinstance(obj, type) and issubclass(obj, base)):
         kind = type(obj).__name__ if not isinstance(obj, type) else "class"
-        raise PluginError(f"plugin {target!r} is a {kind}, not a {what}: a {what} plugin is a subclass of "
-                          f"{base.__module__}.{base.__qualname__}")
+        article = "an" if what[0] in "aeiou" else "a"
+        raise PluginError(f"plugin {target!r} is a {kind}, not {article} {what}: {article} {what} plugin is a "
+                          f"subclass of {base.__module__}.{base.__qualname__}")
     return obj
 
 

@@ -314,10 +314,15 @@ def test_orient_plans_with_a_plugin_solver(plugin_dir):
     assert plan_solver(8, "here_plugin:Plus").stages[0][0] == "here_plugin:Plus"
 
 
-@pytest.mark.parametrize("table", ["solvers", "orienters"])
-def test_run_refuses_a_broken_plugin_in_one_line(plugin_dir, capsys, table):
-    name = "misbehaving_solvers:RaisesInInit" if table == "solvers" else "broken_plugin:Plus"
+@pytest.mark.parametrize(("table", "name", "words"), [
+    ("solvers", "misbehaving_solvers:RaisesInInit", "building it failed"),
+    ("solvers", "json:JSONDecoder", "is a class, not a solver"),
+    ("orienters", "broken_plugin:Plus", "importing broken_plugin failed"),
+    ("orienters", "here_plugin:Plus", "is a class, not an orienter"),
+])
+def test_run_refuses_a_broken_plugin_in_one_line(plugin_dir, capsys, table, name, words):
     (plugin_dir / "c.toml").write_text(f'[[instances]]\nfamily = "random_ising"\nparams = {{ n = 4 }}\n[[{table}]]\nname = "{name}"\n')
     assert main(["run", "c.toml", "--db", "c.sqlite"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("qubo-bench: error: ") and err.count("\n") == 1 and "failed" in err, err
+    assert err.startswith("qubo-bench: error: ") and err.count("\n") == 1 and words in err, err
+    assert not (plugin_dir / "c.sqlite").exists()
