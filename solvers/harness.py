@@ -99,9 +99,6 @@ def canonical_minimizer(problem: IsingProblem, samples, energies) -> int:
     return int(tied[order[0]])
 
 
-
-
-
 def overrun_slack(time_limit: float) -> float:
     """Seconds a run may exceed ``time_limit`` before it counts as an overrun (10 % + 1 s)."""
     return OVERRUN_FRACTION * time_limit + OVERRUN_SECONDS
@@ -139,6 +136,16 @@ def check_trace(trace, *, wall_time: float, energy: float, tol: float) -> str | 
     return None
 
 
+def _number(value) -> float | None:
+    """``value`` as a float (NaN when it is not a number), None for None."""
+    if value is None:
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def _pm1(array, shape) -> bool:
     return array.shape == shape and bool(np.all((array == 1) | (array == -1)))
 
@@ -149,20 +156,18 @@ def _claim_failures(problem, claimed, energy, info, tol) -> list:
     status = getattr(claimed, "status", "ok")
     if status not in SOLVER_STATUSES:
         failures.append(f"it returned status {status!r} with spins (expected one of {', '.join(SOLVER_STATUSES)})")
-    try:
-        info["solver_energy"] = float(getattr(claimed, "energy", math.nan))
-    except (TypeError, ValueError):
-        info["solver_energy"] = math.nan
+    info["solver_energy"] = _number(getattr(claimed, "energy", math.nan))
     if not math.isfinite(info["solver_energy"]):
         failures.append(f"it reported energy {info['solver_energy']!r}, not a finite number "
                         f"(its spins' energy is {energy!r})")
     elif not abs(info["solver_energy"] - energy) <= tol:
         info["energy_mismatch"] = info["solver_energy"] - energy
         failures.append(f"it reported energy {info['solver_energy']!r}, but its spins' energy is {energy!r}")
-    lower_bound = getattr(claimed, "lower_bound", None)
-    if lower_bound is not None and not float(lower_bound) <= energy + tol:
-        info["bound_violation"] = float(lower_bound) - energy
-        failures.append(f"its lower bound {float(lower_bound)!r} is above the energy {energy!r} of its spins")
+    lower_bound = _number(getattr(claimed, "lower_bound", None))
+    if lower_bound is not None and not lower_bound <= energy + tol:
+        info["bound_violation"] = lower_bound - energy
+        failures.append(f"its lower bound {lower_bound!r} is not a number at or below the energy {energy!r} "
+                        "of its spins")
     claimed_reads = info.pop("read_energies", None)
     read_spins = getattr(claimed, "read_spins", None)
     if read_spins is None:
@@ -176,7 +181,10 @@ def _claim_failures(problem, claimed, energy, info, tol) -> list:
         return failures
     energies = problem.energies(read_spins) if len(read_spins) else np.zeros(0)  # one pass over Q for all reads
     if claimed_reads is not None:
-        claimed_reads = np.asarray(claimed_reads, dtype=np.float64).ravel()
+        try:
+            claimed_reads = np.asarray(claimed_reads, dtype=np.float64).ravel()
+        except (TypeError, ValueError):
+            claimed_reads = np.full(len(energies) + 1, np.nan)  # not numbers: every one differs
         if claimed_reads.shape != energies.shape or not np.all(np.abs(claimed_reads - energies) <= tol):
             wrong = len(energies) if claimed_reads.shape != energies.shape else int(
                 np.sum(~(np.abs(claimed_reads - energies) <= tol)))
@@ -209,10 +217,7 @@ def checked_result(problem: IsingProblem, claimed, *, wall_time: float, time_lim
         kept only when verified. ``read_spins`` is not kept (their energies are, in ``info``).
     """
     info = dict(getattr(claimed, "info", {}) or {}) if isinstance(getattr(claimed, "info", {}), dict) else {}
-    try:
-        info["solver_wall_time"] = float(getattr(claimed, "wall_time", math.nan))
-    except (TypeError, ValueError):
-        info["solver_wall_time"] = math.nan
+    info["solver_wall_time"] = _number(getattr(claimed, "wall_time", math.nan))
     over = overrun_seconds(wall_time, time_limit)
     if over is not None:
         info["overrun_seconds"] = over
@@ -232,14 +237,14 @@ def checked_result(problem: IsingProblem, claimed, *, wall_time: float, time_lim
         trace = []
     if failures:
         info["error"] = "failed the harness's checks: " + "; ".join(failures)
-    lower_bound = getattr(claimed, "lower_bound", None)
+    lower_bound = _number(getattr(claimed, "lower_bound", None))
     return Result(
         spins=spins,
         energy=energy,
         wall_time=wall_time,
         status="failed" if failures else getattr(claimed, "status", "ok"),
         proven_optimal=bool(getattr(claimed, "proven_optimal", False)) and not failures,
-        lower_bound=None if lower_bound is None or failures else float(lower_bound),
+        lower_bound=None if lower_bound is None or failures else lower_bound,
         trace=trace,
         info=info,
         solver=solver,
