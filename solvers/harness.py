@@ -38,7 +38,7 @@ import time
 
 import numpy as np
 
-from solvers.base import SolverSkipped, check_run
+from solvers.base import SolverSkipped, check_budget, check_run
 from solvers.component import display_label
 from solvers.problem import IsingProblem
 from solvers.result import SOLVER_STATUSES, Result
@@ -256,7 +256,7 @@ def _no_spins(status, wall_time, name, info) -> Result:
 
 
 def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed: int | None = None,
-        catch_errors: bool = True) -> Result:
+        catch_errors: bool = True, budget: str | None = None) -> Result:
     """Solve ``problem`` with ``solver`` and return a checked :class:`Result`.
 
     Parameters
@@ -270,6 +270,9 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
         ``info['error']``) and a declined problem a ``status="skipped"`` one (``info['reason']``);
         when False they propagate. A ``failed`` result (:func:`checked_result`) is returned
         either way.
+    budget : {"work", "time"}, optional
+        Passed to ``solve`` when ``"time"`` (:data:`solvers.base.BUDGETS`; the solver must have
+        ``supports_time_budget``); recorded by the harness in ``info['budget']``.
 
     Returns
     -------
@@ -278,21 +281,25 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
     """
     name = display_label(solver)
     time_limit, reason = check_run(solver, problem, time_limit)
+    budget = check_budget(budget, time_limit, solver if budget == "time" else None)
     if reason is not None:
         if not catch_errors:
             raise SolverSkipped(f"solver {name!r} skipped the problem: {reason}")
-        return _no_spins("skipped", 0.0, name, {"reason": reason})
+        return _no_spins("skipped", 0.0, name, {"reason": reason, "budget": budget})
     start = time.perf_counter()
     try:
-        claimed = solver.solve(problem, time_limit=time_limit, seed=seed)
+        extra = {"budget": budget} if budget == "time" else {}
+        claimed = solver.solve(problem, time_limit=time_limit, seed=seed, **extra)
     except Exception as exc:
         if not catch_errors:
             raise
         wall_time = time.perf_counter() - start
-        info = {"error": f"{type(exc).__name__}: {exc}"}
+        info = {"error": f"{type(exc).__name__}: {exc}", "budget": budget}
         over = overrun_seconds(wall_time, time_limit)
         if over is not None:
             info["overrun_seconds"] = over
         return _no_spins("error", wall_time, name, info)
     wall_time = time.perf_counter() - start
-    return checked_result(problem, claimed, wall_time=wall_time, time_limit=time_limit, name=name)
+    result = checked_result(problem, claimed, wall_time=wall_time, time_limit=time_limit, name=name)
+    result.info["budget"] = budget  # what the harness asked for, whatever the solver says
+    return result

@@ -33,13 +33,15 @@ n = 1 000 dense and minutes at 10⁴, outside any time limit.
 from __future__ import annotations
 
 import array
+import itertools
 import math
 
 import neal
 import numpy as np
 
-from solvers._params import ParameterError, check_float, check_int
-from solvers.dimod_sampling import PresetStartsMixin, SamplerSolver, num_couplings, repeat_samples
+from solvers._dense_kernels import anneal_dense
+from solvers.params import ParameterError, check_choice, check_float, check_int
+from solvers.dimod_sampling import NumbaEngineMixin, PresetStartsMixin, SamplerSolver, num_couplings, repeat_samples
 from solvers.memory import require_memory
 
 __all__ = ["NealSolver", "default_num_sweeps", "default_beta_range", "reads_per_call", "call_seeds", "coupling_vectors",
@@ -67,6 +69,32 @@ HOT_UPDATE_RATE = 5e7
 #: Bytes of initial states (int8, reads × n) in one sampler call: bounds the memory of a call
 #: (its states, its output samples) whatever ``num_reads``.
 STATE_BYTES_PER_CALL = 2**26
+
+
+#: Stored couplings from which ``engine="auto"`` anneals a dense Q with the numba kernel
+#: (:mod:`solvers._dense_kernels`) instead of neal's compiled annealer, whose per-call conversion
+#: of the couplings (:data:`KERNEL_CONVERSION_RATE`) then costs more than a few seconds: 10⁶ is
+#: n ≈ 1 400 dense (0.3 s of conversion); at n = 10⁴ it was 15 s per call, plus 5 s for
+#: :func:`coupling_vectors`, before the first sweep.
+NUMBA_MIN_COUPLINGS = 10**6
+
+#: Dense entries (n²) per second of the numba kernel's hot sweeps (every flip accepted, each
+#: updating n local fields), a priori for :meth:`NealSolver.first_read_seconds`.
+NUMBA_HOT_RATE = 2e8
+
+#: Bytes of initial states of one sampler call on a time budget (2²⁰: 4 194 reads at n = 250, 104
+#: at 10⁴): calls of that many reads until the limit, each interrupted between reads. Not larger:
+#: the compiled entry copies the states element by element (16 MB took 0.27 s at n = 250).
+TIME_BUDGET_CALL_BYTES = 2**20
+
+
+def _setup_seconds(read_ends) -> float | None:
+    """Seconds before the first read began: its end less the median read (from the read ends);
+    None with fewer than two reads."""
+    if len(read_ends) < 2:
+        return None
+    durations = np.diff(np.asarray(read_ends, dtype=np.float64))
+    return max(0.0, float(read_ends[0] - np.median(durations)))
 
 
 def reads_per_call(num_reads: int, n: int) -> list[int]:
@@ -172,17 +200,21 @@ class _ReadPacer:
 
     def __init__(self, deadline):
         self.deadline, self.start, self.reads = deadline, deadline.elapsed(), 0
+        self.read_ends = []  # seconds since the start of the run at the end of each read
 
     def __call__(self) -> bool:
         self.reads += 1
-        return self.out_of_time()
+        now = self.deadline.elapsed()
+        self.read_ends.append(now)
+        return self.out_of_time(now)
 
-    def out_of_time(self) -> bool:
+    def out_of_time(self, now: float | None = None) -> bool:
         """Is the next read expected to end after the limit? (never before a first read)"""
         if self.deadline.time_limit is None or self.reads == 0:
             return False
-        per_read = (self.deadline.elapsed() - self.start) / self.reads  # setup of the calls included
-        return self.deadline.remaining() < per_read
+        now = self.deadline.elapsed() if now is None else now
+        per_read = (now - self.start) / self.reads  # setup of the calls included
+        return self.deadline.time_limit - now < per_read
 
 
 def default_beta_range(problem, max_single_qubit_excitation_rate: float = 0.01) -> list[float]:
@@ -228,7 +260,7 @@ def default_beta_range(problem, max_single_qubit_excitation_rate: float = 0.01) 
     return [hot, cold]
 
 
-class NealSolver(SamplerSolver):
+class NealSolver(NumbaEngineMixin, SamplerSolver):
     """Simulated annealing (dwave-neal).
 
     Parameters
@@ -244,14 +276,23 @@ class NealSolver(SamplerSolver):
     beta_range : (float, float), optional
         Inverse temperatures (hot, cold), 0 < hot < cold; default neal's rule on the problem's
         coefficients (:func:`default_beta_range`, vectorised).
+    engine : {"auto", "dwave", "numba"}
+        ``dwave``: neal's compiled annealer (its couplings converted at each call); ``numba``: our
+        kernel on the dense Q (:mod:`solvers._dense_kernels`, the same schedule and Metropolis
+        rule, no set-up but the local fields; dense problems only); ``auto``: numba for dense
+        problems with at least :data:`NUMBA_MIN_COUPLINGS` couplings, dwave otherwise. Either
+        way the reads are a function of the seed (``info["path"]`` says which ran).
     """
 
     name = "neal"
     requires = ("neal",)
     reaches_small_optima = True
+    supports_time_budget = True
+    numba_min_couplings = NUMBA_MIN_COUPLINGS
 
     def __init__(self, *, num_reads: int = 100, num_sweeps: int = 1000, beta_range: tuple | None = None,
-                 max_sweep_work: float | None = SWEEP_WORK):
+                 max_sweep_work: float | None = SWEEP_WORK, engine: str = "auto"):
+        self.engine = check_choice(self.name, "engine", engine, self.ENGINES)
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
         self.num_sweeps = check_int(self.name, "num_sweeps", num_sweeps, minimum=1)
         self.max_sweep_work = check_float(self.name, "max_sweep_work", max_sweep_work, positive=True,
@@ -280,8 +321,14 @@ class NealSolver(SamplerSolver):
     def _sampler(self):
         return _PresetStartSampler()
 
+    def warm_up(self) -> None:
+        anneal_dense(*self.warm_up_arrays(), np.ones(2, np.int8), np.ones(1), np.uint64(0))
+
     def first_read_seconds(self, problem, time_limit: float) -> float:
-        """A read of :meth:`sweeps_for` sweeps, all hot, at :data:`HOT_UPDATE_RATE`."""
+        """A read of :meth:`sweeps_for` sweeps, all hot, at :data:`HOT_UPDATE_RATE` (numba:
+        n² per sweep at :data:`NUMBA_HOT_RATE`)."""
+        if self.uses_numba(problem):
+            return self.sweeps_for(problem, time_limit) * float(problem.n) ** 2 / NUMBA_HOT_RATE
         return self.sweeps_for(problem, time_limit) * num_couplings(problem) / HOT_UPDATE_RATE
 
     def _sampler_bytes(self, problem) -> float:
@@ -305,17 +352,34 @@ class NealSolver(SamplerSolver):
         return self._anneal(call, problem, seed=seed, deadline=deadline)
 
     def _anneal(self, call, problem, *, seed, deadline):
-        """The reads in :func:`reads_per_call` calls of ``call(size, seed, states, interrupt)``."""
+        """The reads in :func:`reads_per_call` calls of ``call(size, seed, states, interrupt)``.
+
+        On a time budget the calls go on until the time limit, each of :data:`TIME_BUDGET_CALL_BYTES`
+        of initial states (one call, so one model conversion, on most problems); every read is then
+        a chunk of its own, timed at its end by the ``interrupt_function``, so the trace has the
+        time of every improving read.
+        """
         pacer = _ReadPacer(deadline)
         interrupt = pacer if deadline.time_limit is not None else None
+        if deadline.time_budget:
+            per_call = max(1, TIME_BUDGET_CALL_BYTES // max(problem.n, 1))
+            sizes = (per_call for _ in itertools.count())
+        else:
+            sizes = reads_per_call(self.num_reads, problem.n)
         blocks, chunks = [], []
-        for number, size in enumerate(reads_per_call(self.num_reads, problem.n)):
-            if pacer.out_of_time():
+        for number, size in enumerate(sizes):
+            if pacer.out_of_time() or (deadline.time_budget and deadline.expired()):
                 break
             call_seed, rng = call_seeds(seed, number)
             states = (2 * rng.integers(0, 2, size=(size, problem.n), dtype=np.int8) - 1).astype(np.int8)
+            before = len(pacer.read_ends)
             blocks.append(np.asarray(call(size, call_seed, states, interrupt), dtype=np.int8))
             del states
+            if deadline.time_budget:
+                ends = pacer.read_ends[before : before + len(blocks[-1])]
+                ends += [deadline.elapsed()] * (len(blocks[-1]) - len(ends))
+                chunks += [(t, 1) for t in ends]
+                continue
             chunks.append((deadline.elapsed(), len(blocks[-1])))
             if len(blocks[-1]) < size:
                 break  # interrupted
@@ -340,17 +404,58 @@ class NealSolver(SamplerSolver):
         output.info["path"] = "compiled"
         return output
 
+    def _reads_output(self, problem, samples, chunks, bqm_seconds):
+        output = super()._reads_output(problem, samples, chunks, bqm_seconds)
+        if len(chunks) >= 2 and all(size == 1 for _, size in chunks):  # every read timed (a time budget)
+            output.info["setup_seconds"] = _setup_seconds([t for t, _ in chunks])  # couplings built and converted
+        return output
+
+    def _solve_numba(self, problem, *, seed, deadline):
+        """The reads through :func:`solvers._dense_kernels.anneal_dense` on the dense Q.
+
+        Read k's start and kernel seed come from ``numpy.random.default_rng([seed, 5])`` in read
+        order, so the reads of a time-limited run are the first reads of the untimed one; under
+        a time limit no read starts that is not expected to end in time (the mean read so far);
+        on a time budget the reads go on until the limit.
+        """
+        kwargs = self._sample_kwargs(problem, deadline)
+        schedule = beta_schedule(kwargs["beta_range"], kwargs["num_sweeps"])
+        Q = np.ascontiguousarray(problem.Q, dtype=np.float64)
+        h = np.ascontiguousarray(problem.h, dtype=np.float64)
+        rng = np.random.default_rng([seed, 5])
+        setup = deadline.elapsed()  # the β range: no couplings to convert
+        rows, chunks, energies = [], [], []
+        reads = itertools.count() if deadline.time_budget else range(self.num_reads)
+        for k in reads:
+            if k and deadline.time_limit is not None and deadline.remaining() < (deadline.elapsed() - setup) / k:
+                break  # the next read is not expected to end in time
+            spins = (2 * rng.integers(0, 2, size=problem.n, dtype=np.int8) - 1).astype(np.int8)
+            anneal_dense(Q, h, spins, schedule, np.uint64(rng.integers(0, 2**63)))
+            rows.append(spins)
+            energies.append(problem.energy(spins))  # inside the pacing: n² each (1.4 s for 14 reads at 10⁴)
+            chunks.append((deadline.elapsed(), 1))
+        samples = np.stack(rows) if rows else np.zeros((0, problem.n), np.int8)
+        output = SamplerSolver._reads_output(self, problem, samples, chunks, setup, energies if rows else None)
+        output.info.update(path="numba", setup_seconds=setup)
+        return output
+
     def build_seconds(self, problem) -> float:
+        if self.uses_numba(problem):
+            return float(problem.n) ** 2 / COUPLING_BUILD_RATE  # the β range: one pass over Q
         if _compiled_annealer() is None:
             return super().build_seconds(problem)
         return num_couplings(problem) / COUPLING_BUILD_RATE
 
     def setup_seconds(self, problem) -> float:
+        if self.uses_numba(problem):
+            return 0.0
         if _compiled_annealer() is None:
             return super().setup_seconds(problem)
         return num_couplings(problem) / KERNEL_CONVERSION_RATE
 
     def memory_needed(self, problem) -> float:
+        if self.uses_numba(problem):
+            return 9.0 * self.num_reads * problem.n + 8.0 * (1 << 22) * 3  # the reads; a row block of the β range
         if _compiled_annealer() is None:
             return super().memory_needed(problem)
         # the vectors (16 B per pair), the kernel's copies and adjacency lists (~40 B), a row block
@@ -358,7 +463,9 @@ class NealSolver(SamplerSolver):
 
     def _solve(self, problem, *, seed, deadline):
         kernel = _compiled_annealer()
-        if kernel is None:
+        if self.uses_numba(problem):
+            output = self._solve_numba(problem, seed=seed, deadline=deadline)
+        elif kernel is None:
             output = super()._solve(problem, seed=seed, deadline=deadline)
         else:
             require_memory(self.memory_needed(problem), f"neal on {problem.n} spins (couplings and samples)")

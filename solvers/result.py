@@ -10,7 +10,8 @@ from solvers.json_values import json_safe
 
 __all__ = ["Result", "STATUSES", "SOLVER_STATUSES"]
 
-#: ``ok``: finished normally; ``timeout``: stopped by the time limit (best spins so far);
+#: ``ok``: finished normally (on a time budget: searched until the limit, as planned);
+#: ``timeout``: a work budget stopped by the time limit (best spins so far);
 #: ``failed``: the solver returned, but the harness's checks proved one of its claims false (an
 #: energy that is NaN or not its spins', bad spins, a bound above its energy: the message in
 #: ``info['error']``; its spins, when valid, are kept but never scored); ``error``: the solver
