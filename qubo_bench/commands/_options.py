@@ -13,6 +13,7 @@ import argparse
 import ast
 import math
 
+from qubo_bench.campaign.spec import INSTANCE_SEED_BOUND, SOLVER_SEED_BOUND  # light: no solver is imported
 from qubo_bench.errors import InputError
 
 __all__ = ["parse_value", "parse_params", "positive_seconds", "solver_seed", "instance_seed", "seconds"]
@@ -59,11 +60,6 @@ def positive_seconds(flag: str, value):
     return value
 
 
-#: Solver seeds: what neal, tabu and CP-SAT accept (``solvers._params.SEED_BOUND``, repeated here
-#: so that parsing imports no solver; tests/test_hostile_inputs.py checks the two agree).
-SOLVER_SEED_BOUND = 2**32
-#: Instance seeds: stored as SQLite integers (``campaign.spec.INSTANCE_SEED_BOUND``).
-INSTANCE_SEED_BOUND = 2**63
 
 
 def _seed(text: str, bound: int, bound_text: str) -> int:
