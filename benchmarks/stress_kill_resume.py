@@ -34,6 +34,8 @@ import tempfile
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, REPO)
+from qubo_bench.results.sql_schema import NATURAL_KEY_INDEX  # noqa: E402
 
 
 def _busy_loops(count: int) -> list:
@@ -70,7 +72,7 @@ def inspect(path: str) -> dict:
             "labels_with_several_keys": count(
                 "SELECT COUNT(*) FROM (SELECT instance, family FROM runs GROUP BY instance, family "
                 "HAVING COUNT(DISTINCT instance_key) > 1)"),
-            "natural_key_index": count("SELECT COUNT(*) FROM sqlite_master WHERE name = 'runs_natural_key'"),
+            "natural_key_index": count(f"SELECT COUNT(*) FROM sqlite_master WHERE name = '{NATURAL_KEY_INDEX}'"),
         }
     finally:
         conn.close()

@@ -259,15 +259,16 @@ def test_orient_in_place_replaces_the_input_in_its_format(tmp_path, capsys):
 
 
 def test_old_store_without_the_natural_key_index(tmp_path, capsys):
-    """A store written before the UNIQUE index: read as before; written after migrating, or refused
-    in one line when it already holds duplicate runs."""
-    from qubo_bench.results.sql_schema import NATURAL_KEY_INDEX_SQL, SCHEMA_SQL
+    """A store written before the UNIQUE index and the budget column: read as before; written after
+    migrating, or refused in one line when it already holds duplicate runs."""
+    from qubo_bench.results.sql_schema import NATURAL_KEY_INDEX
     from qubo_bench.results.store import ResultStore
 
     def old_store(path, duplicates: bool):
         _make_store(path)
         conn = sqlite3.connect(path)
-        conn.execute("DROP INDEX runs_natural_key")
+        conn.execute(f"DROP INDEX {NATURAL_KEY_INDEX}")
+        conn.execute("ALTER TABLE runs DROP COLUMN budget")
         if duplicates:  # the same run under a second run key
             conn.execute("INSERT INTO runs SELECT 'r2', campaign, instance_key, instance, family, dim, n, kind, solver, "
                          "solver_name, params, seed, time_limit, status, message, energy, spins, wall_time, "
@@ -276,7 +277,6 @@ def test_old_store_without_the_natural_key_index(tmp_path, capsys):
         conn.commit()
         conn.close()
 
-    assert "runs_natural_key" in SCHEMA_SQL and NATURAL_KEY_INDEX_SQL in SCHEMA_SQL
     clean, dirty = tmp_path / "clean.sqlite", tmp_path / "dirty.sqlite"
     old_store(clean, duplicates=False)
     old_store(dirty, duplicates=True)
@@ -294,7 +294,8 @@ def test_old_store_without_the_natural_key_index(tmp_path, capsys):
         row = store.runs()[0]
         assert store.record_run({**row, "run_key": "another"}) is False
     conn = sqlite3.connect(clean)
-    assert conn.execute("SELECT COUNT(*) FROM sqlite_master WHERE name = 'runs_natural_key'").fetchone()[0] == 1
+    assert conn.execute("SELECT COUNT(*) FROM sqlite_master WHERE name = ?", (NATURAL_KEY_INDEX,)).fetchone()[0] == 1
+    assert "budget" in {row[1] for row in conn.execute("PRAGMA table_info(runs)")}
     conn.close()
 
 

@@ -16,13 +16,13 @@ import sqlite3
 from qubo_bench.errors import InputError
 
 __all__ = ["SCHEMA_VERSION", "RUN_COLUMNS", "WALL_CLOCK_COLUMNS", "WALL_CLOCK_INFO_KEYS", "without_wall_clock",
-           "INSTANCE_COLUMNS", "NATURAL_KEY_COLUMNS", "duplicate_runs", "inspect_store", "sqlite_uri", "read_only_uri"]
+           "INSTANCE_COLUMNS", "NATURAL_KEY_COLUMNS", "NATURAL_KEY_INDEX", "duplicate_runs", "upgrade_runs_table", "SCHEMA_STATEMENTS", "inspect_store", "sqlite_uri", "read_only_uri"]
 
 SCHEMA_VERSION = 1
 #: Columns of the ``runs`` table, in order (documented in docs/campaigns.md).
 RUN_COLUMNS = (
     "run_key", "campaign", "instance_key", "instance", "family", "dim", "n", "kind", "solver",
-    "solver_name", "params", "seed", "time_limit", "status", "message", "energy", "spins",
+    "solver_name", "params", "seed", "time_limit", "budget", "status", "message", "energy", "spins",
     "wall_time", "proven_optimal", "lower_bound", "trace", "info", "accuracy",
     "accuracy_up_to_flip", "truth_mismatch", "environment_id", "finished_at",
 )
@@ -70,12 +70,11 @@ CREATE TABLE IF NOT EXISTS runs (
     run_key TEXT PRIMARY KEY,
     campaign TEXT, instance_key TEXT NOT NULL, instance TEXT, family TEXT, dim INTEGER, n INTEGER,
     kind TEXT NOT NULL, solver TEXT NOT NULL, solver_name TEXT, params TEXT, seed INTEGER,
-    time_limit REAL, status TEXT NOT NULL, message TEXT, energy REAL, spins TEXT, wall_time REAL,
+    time_limit REAL, budget TEXT, status TEXT NOT NULL, message TEXT, energy REAL, spins TEXT, wall_time REAL,
     proven_optimal INTEGER, lower_bound REAL, trace TEXT, info TEXT, accuracy REAL,
     accuracy_up_to_flip REAL, truth_mismatch INTEGER, environment_id TEXT, finished_at REAL
 );
 CREATE INDEX IF NOT EXISTS runs_by_instance ON runs (instance_key);
-{natural_key_index}
 CREATE TABLE IF NOT EXISTS leases (
     run_key TEXT PRIMARY KEY, owner TEXT NOT NULL, host TEXT, pid INTEGER, heartbeat REAL
 );
@@ -89,17 +88,34 @@ CREATE TABLE IF NOT EXISTS reference_optima (
 #: A run's natural key: what :func:`~qubo_bench.campaign.keys.run_key` hashes, as columns. The UNIQUE
 #: index on it makes a duplicate run impossible by construction, whatever the hash does (a store
 #: written before the index existed gets it when first opened for writing). NULL seeds and time
-#: limits are compared as values, not as SQL's all-distinct NULLs.
-NATURAL_KEY_COLUMNS = ("instance_key", "kind", "solver_name", "params", "seed", "time_limit")
-NATURAL_KEY_INDEX_SQL = ("CREATE UNIQUE INDEX IF NOT EXISTS runs_natural_key ON runs (instance_key, kind, solver_name, "
-                         "IFNULL(params, ''), IFNULL(seed, -1), IFNULL(time_limit, -1.0));")
-SCHEMA_SQL = SCHEMA_SQL.format(natural_key_index=NATURAL_KEY_INDEX_SQL)
+#: limits are compared as values, not as SQL's all-distinct NULLs; a NULL budget (orienter runs,
+#: stores written before budgets) is a work budget.
+NATURAL_KEY_COLUMNS = ("instance_key", "kind", "solver_name", "params", "seed", "time_limit", "budget")
+_NATURAL_KEY_EXPRESSIONS = ("instance_key, kind, solver_name, IFNULL(params, ''), IFNULL(seed, -1), "
+                            "IFNULL(time_limit, -1.0), IFNULL(budget, 'work')")
+#: The index's name: ``runs_natural_key`` was its name before the budget was part of the key.
+NATURAL_KEY_INDEX = "runs_natural_key_budget"
+NATURAL_KEY_INDEX_SQL = f"CREATE UNIQUE INDEX IF NOT EXISTS {NATURAL_KEY_INDEX} ON runs ({_NATURAL_KEY_EXPRESSIONS});"
+#: The statements of :data:`SCHEMA_SQL` one by one, so that a writer runs them and
+#: :func:`upgrade_runs_table` in one transaction.
+SCHEMA_STATEMENTS = tuple(s.strip() for s in SCHEMA_SQL.split(";") if s.strip())
+
+
+def upgrade_runs_table(conn) -> None:
+    """Give a store written by an older qubo-bench what this one writes: the ``budget`` column and
+    the natural-key index with it (the older index without the budget is dropped). Idempotent."""
+    columns = {row[1] for row in conn.execute("PRAGMA table_info(runs)")}
+    if "budget" not in columns:
+        conn.execute("ALTER TABLE runs ADD COLUMN budget TEXT")
+    conn.execute("DROP INDEX IF EXISTS runs_natural_key")
+    conn.execute(NATURAL_KEY_INDEX_SQL)
 
 
 def duplicate_runs(conn) -> int:
     """How many stored runs repeat another's natural key (0 in any store with the UNIQUE index)."""
-    sql = ("SELECT COALESCE(SUM(c - 1), 0) FROM (SELECT COUNT(*) AS c FROM runs GROUP BY instance_key, kind, "
-           "solver_name, IFNULL(params, ''), IFNULL(seed, -1), IFNULL(time_limit, -1.0) HAVING c > 1)")
+    columns = {row[1] for row in conn.execute("PRAGMA table_info(runs)")}
+    key = _NATURAL_KEY_EXPRESSIONS if "budget" in columns else _NATURAL_KEY_EXPRESSIONS.rsplit(", IFNULL(budget", 1)[0]
+    sql = f"SELECT COALESCE(SUM(c - 1), 0) FROM (SELECT COUNT(*) AS c FROM runs GROUP BY {key} HAVING c > 1)"
     return int(conn.execute(sql).fetchone()[0])
 
 

@@ -27,8 +27,8 @@ import threading
 import time
 
 from qubo_bench.results.leases import Leases
-from qubo_bench.results.sql_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_SQL, SCHEMA_VERSION, duplicate_runs,
-                                           inspect_store, read_only_uri)
+from qubo_bench.results.sql_schema import (INSTANCE_COLUMNS, RUN_COLUMNS, SCHEMA_STATEMENTS, SCHEMA_VERSION, duplicate_runs,
+                                           inspect_store, read_only_uri, upgrade_runs_table)
 from qubo_bench.errors import InputError
 
 __all__ = ["ResultStore", "encode_spins", "decode_spins"]
@@ -120,8 +120,17 @@ class ResultStore(Leases):
                         "not written: run into a new --db")
             # One transaction: a runner creating the same store at the same moment sees no tables
             # (an empty file) or every table with its version, never tables without a version.
-            self._conn.executescript(f"BEGIN IMMEDIATE;\n{SCHEMA_SQL}\nINSERT INTO schema (version) SELECT "
-                                     f"{SCHEMA_VERSION} WHERE NOT EXISTS (SELECT 1 FROM schema);\nCOMMIT;")
+            self._conn.execute("BEGIN IMMEDIATE")
+            try:
+                for statement in SCHEMA_STATEMENTS:
+                    self._conn.execute(statement)
+                self._conn.execute(f"INSERT INTO schema (version) SELECT {SCHEMA_VERSION} "
+                                   "WHERE NOT EXISTS (SELECT 1 FROM schema)")
+                upgrade_runs_table(self._conn)  # an older store gets the budget column and the natural key
+                self._conn.execute("COMMIT")
+            except BaseException:
+                self._conn.execute("ROLLBACK")
+                raise
         except (sqlite3.Error, InputError) as exc:
             if self._conn is not None:
                 self._conn.close()
