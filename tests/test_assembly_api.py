@@ -162,8 +162,8 @@ def test_cli_writes_every_format(tmp_path, capsys):
         path = tmp_path / f"energy.{name}"
         assert cli_main(["assemble", str(source), "-o", str(path), "--format", name, "--eps", "2e-4"]) == 0
         out = capsys.readouterr().out
-        # BQM files keep the constant; the QUBO text files cannot, so the command prints it
-        constant = float(out.split("E(s) = ")[1].split(" ")[0]) if name != "bqm" else 0.0
+        # BQM files keep the constant, MQLib files in a comment; OR-Library files cannot, so the command prints it
+        constant = float(out.split("E(s) = ")[1].split(" ")[0]) if name == "orlib" else 0.0
         np.testing.assert_allclose(constant + reader(path).energies(spins), energies, rtol=1e-12, atol=1e-12)
         assert ("E(s) = " in out) == (name != "bqm")
 

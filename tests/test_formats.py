@@ -67,7 +67,10 @@ def test_mqlib_qubo_and_maxcut(tmp_path):
     path = tmp_path / "q.mc"
     constant = formats.write_mqlib(path, problem, comment="generated\nby a test")
     read = formats.read_mqlib(path)
-    assert np.array_equal(_energies(read) + constant, _energies(problem))
+    assert constant != 0.0 and np.array_equal(_energies(read), _energies(problem))  # c read back from its comment
+    stripped = tmp_path / "plain.mc"  # without the comment (another program's file): E(s) = −xᵀWx
+    stripped.write_text("".join(line for line in path.read_text().splitlines(True) if not line.startswith("#")))
+    assert np.array_equal(_energies(formats.read_mqlib(stripped)) + constant, _energies(problem))
     graph = tmp_path / "g.txt"
     graph.write_text("# triangle plus a pendant edge\n4 4\n1 2 1\n2 3 1\n1 3 1\n3 4 2.5\n")
     cut = formats.read_mqlib(graph, kind="maxcut")

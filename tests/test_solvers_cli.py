@@ -39,7 +39,7 @@ def test_solve_json_has_the_documented_fields(files, capsys):
 def test_every_format_loads_to_the_same_minimum(files):
     problem, paths = files
     optimum = brute_force(problem)[0]
-    constants = {"orlib": formats.ising_to_qubo(problem)[1], "mqlib": formats.ising_to_qubo(problem)[1]}
+    constants = {"orlib": formats.ising_to_qubo(problem)[1]}  # MQLib files keep it in a comment
     for kind, path in paths.items():
         loaded = load_problem(path, index=2 if kind == "orlib" else None)
         assert brute_force(loaded)[0] + constants.get(kind, 0.0) == optimum, kind
