@@ -41,6 +41,7 @@ BUILTIN_SOLVERS = {
     "tabu": "solvers.tabu:TabuSolver",
     "steepest-descent": "solvers.steepest_descent:SteepestDescentSolver",
     "rank2": "solvers.rank2:Rank2Solver",
+    "command": "solvers.command:CommandSolver",
     "gurobi": "solvers.gurobi:GurobiSolver",
     "openjij-sqa": "solvers.openjij:OpenJijSQASolver",
     "openjij-sa": "solvers.openjij:OpenJijSASolver",

@@ -29,7 +29,8 @@ BUILTINS = [
 def test_every_registered_builtin_is_covered():
     from test_solvers_references import REFERENCE_SOLVERS  # rank2, gurobi, openjij: checked there
 
-    assert {s.name for s in BUILTINS} | set(REFERENCE_SOLVERS) >= set(BUILTIN_SOLVERS)
+    checked_elsewhere = set(REFERENCE_SOLVERS) | {"command"}  # test_solvers_command: the kit on a test program
+    assert {s.name for s in BUILTINS} | checked_elsewhere >= set(BUILTIN_SOLVERS)
 
 
 @parametrize_with_checks(BUILTINS)
