@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -62,7 +63,8 @@ def write_energy_npz(path, problem: IsingProblem, **extra_arrays) -> None:
         ``<name>_data`` etc.
 
     Files up to :data:`COMPRESS_BELOW_BYTES` are zip-compressed, larger ones stored
-    uncompressed (write and read at disk speed).
+    uncompressed (write and read at disk speed). The bytes depend only on the arrays (no
+    timestamps), so writing the same problem twice gives the same file.
     """
     reserved = set(ENERGY_NPZ_KEYS) | set(SPARSE_Q_KEYS)
     clash = set(extra_arrays) & reserved
@@ -82,9 +84,29 @@ def write_energy_npz(path, problem: IsingProblem, **extra_arrays) -> None:
         else:
             arrays[key] = _extra_array(key, value)
     total = sum(np.asarray(a).nbytes for a in arrays.values())
-    save = np.savez_compressed if total < COMPRESS_BELOW_BYTES else np.savez
     with open(path, "wb") as stream:
-        save(stream, **arrays)
+        _write_npz(stream, arrays, compress=total < COMPRESS_BELOW_BYTES)
+
+
+#: The date of every zip entry: ``numpy.savez`` stamps entries with the current time, so the same
+#: arrays written twice gave different bytes; a fixed date makes the file a function of its arrays.
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def _write_npz(stream, arrays: dict, *, compress: bool) -> None:
+    """An ``.npz`` archive readable by ``numpy.load``, byte-identical for identical ``arrays``.
+
+    Entries are written in the order of ``arrays``, each as ``<key>.npy`` with a fixed date and
+    permissions (what ``numpy.savez`` writes, minus the timestamps).
+    """
+    method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    with zipfile.ZipFile(stream, mode="w", compression=method, allowZip64=True) as archive:
+        for key, value in arrays.items():
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_DATE)
+            info.compress_type = method
+            info.external_attr = 0o600 << 16
+            with archive.open(info, mode="w", force_zip64=True) as entry:
+                np.lib.format.write_array(entry, np.asanyarray(value), allow_pickle=False)
 
 
 def _stored_shape(archive, key) -> tuple:
