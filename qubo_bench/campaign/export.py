@@ -1,7 +1,8 @@
 """Writing the stored runs out as CSV or JSON, scored (gap, reached) against the reference optima.
 
 The columns (:data:`EXPORT_COLUMNS`) are documented in docs/campaigns.md. The ``export``
-subcommand calls :func:`export_results` when it is given ``--db``.
+subcommand calls :func:`export_results` when it is given ``--db``; ``table="field"`` writes the
+field's metrics per family and solver instead (:func:`qubo_bench.scoring.field_metrics_table`).
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ from qubo_bench import scoring
 from qubo_bench.errors import InputError
 from qubo_bench.values import csv_cell, json_safe
 
-__all__ = ["EXPORT_COLUMNS", "export_rows", "export_results"]
+__all__ = ["EXPORT_COLUMNS", "EXPORT_TABLES", "export_rows", "field_rows", "export_results"]
+
+#: What ``export --db`` can write: one row per run, or the field's metrics per family and solver.
+EXPORT_TABLES = ("runs", "field")
 
 #: Exported columns, in order.
 EXPORT_COLUMNS = (
     "instance", "family", "dim", "n", "solver", "kind", "solver_name", "params", "seed", "status",
-    "message", "energy", "reference_energy", "reference_proven", "gap", "reached", "wall_time",
+    "message", "energy", "reference_energy", "reference_proven", "reference_source", "gap", "reached", "wall_time",
     "time_limit", "proven_optimal", "lower_bound", "accuracy", "accuracy_up_to_flip", "truth_mismatch",
     "instance_key", "run_key", "campaign", "environment_id", "finished_at", "spins", "trace", "info",
 )
@@ -43,11 +47,19 @@ def export_rows(db_path, *, references=None) -> list:
         ref = optima.get(run["instance_key"])
         row = {column: run.get(column) for column in EXPORT_COLUMNS}
         row["reference_proven"] = None if ref is None else ref.proven
+        row["reference_source"] = None if ref is None else ref.source
         rows.append(row)
     return rows
 
 
-def export_results(db_path, fmt: str, out_path=None, *, references=None) -> int:
+def field_rows(db_path, *, references=None) -> list:
+    """The field's metrics of the store at ``db_path`` (:data:`scoring.FIELD_METRIC_COLUMNS`)."""
+    read = scoring.read_scored(db_path, references=references)
+    pairs = scoring.solver_instance_table(read.scored, n_boot=1)
+    return scoring.field_metrics_table(pairs, read.optima, read.instances)
+
+
+def export_results(db_path, fmt: str, out_path=None, *, references=None, table: str = "runs") -> int:
     """Write the stored runs to ``out_path`` (stdout when None) as ``csv`` or ``json``.
 
     Parameters
@@ -60,6 +72,8 @@ def export_results(db_path, fmt: str, out_path=None, *, references=None) -> int:
     out_path : path, optional
     references : collection of str, optional
         As in :func:`export_rows`.
+    table : {"runs", "field"}
+        One row per run, or the field's metrics per family and solver.
 
     Returns
     -------
@@ -68,10 +82,15 @@ def export_results(db_path, fmt: str, out_path=None, *, references=None) -> int:
     """
     if fmt not in ("csv", "json"):
         raise InputError(f"unknown export format {fmt!r}; choose csv or json")
-    rows = export_rows(db_path, references=references)
+    if table not in EXPORT_TABLES:
+        raise InputError(f"unknown export table {table!r}; choose {' or '.join(EXPORT_TABLES)}")
+    if table == "runs":
+        rows, columns = export_rows(db_path, references=references), EXPORT_COLUMNS
+    else:
+        rows, columns = field_rows(db_path, references=references), scoring.FIELD_METRIC_COLUMNS
     buffer = io.StringIO()
     if fmt == "csv":
-        writer = csv.DictWriter(buffer, fieldnames=EXPORT_COLUMNS, lineterminator="\n")
+        writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
         writer.writeheader()
         for row in rows:
             writer.writerow({k: csv_cell(v) for k, v in row.items()})

@@ -110,6 +110,12 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
         store.record_instance(inst.record())
         prepared.append(inst)
     prepare_time = time.monotonic() - began
+    if campaign.reference_values is not None:
+        from qubo_bench.campaign.reference_values import match_reference_values, store_reference_values
+
+        records = {inst.key: inst.record() for inst in prepared}
+        store_reference_values(store.path, match_reference_values(campaign.reference_rows, records,
+                                                                  file=campaign.reference_values))
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
     run_keys = {task["run_key"]: task["solver"] for task, _ in plan}
@@ -185,5 +191,7 @@ def reference_optima_of(store, references=None) -> dict:
     from qubo_bench.scoring import reference_optima
 
     from qubo_bench.campaign.bounds import attach_bounds
+    from qubo_bench.campaign.reference_values import attach_reference_values
 
-    return reference_optima(store.runs(), attach_bounds(store.instances(), store.path), references)
+    instances = attach_reference_values(attach_bounds(store.instances(), store.path), store.path)
+    return reference_optima(store.runs(), instances, references)

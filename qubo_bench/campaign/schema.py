@@ -36,7 +36,7 @@ __all__ = [
 
 _CAMPAIGN_KEYS = {
     "name": str, "time_limit": float, "hard_limit": float, "setup_limit": float, "repetitions": int,
-    "seeds": list, "references": list, "warmup": bool, "description": str,
+    "seeds": list, "references": list, "warmup": bool, "description": str, "reference_values": str,
 }
 _ASSEMBLY_KEYS = {"method": str, "eps": float, "order": int}
 _INSTANCE_SOURCES = ("family", "meshes", "problems")
@@ -313,8 +313,17 @@ def parse_campaign(text: str, *, path: str = "<campaign>", base_dir: str | None 
                 raise ctx.error(f"reference {ref!r} is not a solver of this campaign", "campaign", None, "references")
         references = tuple(references)
     name = settings.get("name") or os.path.splitext(os.path.basename(path))[0]
+    reference_values, reference_rows = None, ()
+    if settings.get("reference_values") is not None:
+        from qubo_bench.campaign.reference_values import read_reference_csv
+
+        reference_values = os.path.join(base_dir, settings["reference_values"])
+        try:
+            reference_rows = tuple(read_reference_csv(reference_values))
+        except InputError as exc:
+            raise ctx.error(str(exc), "campaign", None, "reference_values") from None
     return Campaign(name, instances, solvers, dict(assembly), references, settings.get("warmup", True), path,
-                    settings.get("setup_limit"))
+                    settings.get("setup_limit"), reference_values, reference_rows)
 
 
 def load_campaign(path: str | None = None) -> Campaign:

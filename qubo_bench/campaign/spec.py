@@ -115,6 +115,10 @@ class Campaign:
     setup_limit : float or None
         Seconds a worker may take to start and warm a solver up (None: the sandbox default,
         :data:`~qubo_bench.campaign.sandbox.DEFAULT_SETUP_LIMIT`).
+    reference_values : str or None
+        A CSV of reference optima from outside (:mod:`~qubo_bench.campaign.reference_values`).
+    reference_rows : tuple of dict
+        Its rows, read when the campaign was parsed.
     """
 
     name: str
@@ -125,3 +129,5 @@ class Campaign:
     warmup: bool = True
     path: str = ""
     setup_limit: float | None = None
+    reference_values: str | None = None
+    reference_rows: tuple = ()

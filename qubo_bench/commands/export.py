@@ -21,6 +21,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--apply-truth", action="store_true", help="geometry: put faces in their true orientation first")
     parser.add_argument("--weld", type=float, default=None, help="geometry: merge vertices closer than this × bbox diagonal")
     parser.add_argument("--format", default=None, metavar="FORMAT", help="--db: csv (default) or json")
+    parser.add_argument("--table", default="runs", choices=("runs", "field"),
+                        help="--db: one row per run (default), or the field's metrics per family and solver "
+                             "(first-equal, first-strict, mean deviation, mean rank)")
 
 
 def run(args) -> int:
@@ -48,7 +51,7 @@ def _export_results(args) -> int:
         fmt = suffix if suffix in RESULT_FORMATS else "csv"
     from qubo_bench.campaign.export import export_results
 
-    export_results(args.db, fmt, args.output)
+    export_results(args.db, fmt, args.output, table=args.table)
     return 0
 
 

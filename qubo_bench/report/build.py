@@ -177,6 +177,8 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     extra = [t for t in (tables.accuracy_by_method(results.runs, results.instances),
                          tables.orienter_acceptance(results.runs, results.instances)) if t.rows]
     extra += certificate_tables.report_tables(results)
+    extra += [t for t in (tables.field_metrics(results.pairs, results.optima, results.instances),
+                          tables.reference_sources(results.instances, results.optima)) if t.rows]
     written = {"tables": [], "figures": [], "galleries": []}
     for table in [summary, *extra, *detail, *campaign]:
         written["tables"].extend(write_table(table, table_dir).values())

@@ -10,7 +10,8 @@ from qubo_bench import scoring
 from qubo_bench.report.writers import Column, Table
 
 __all__ = ["summary", "per_instance", "per_solver_instance", "campaign_instances", "campaign_solvers",
-           "environments", "params_text", "accuracy_by_method", "orienter_acceptance", "campaign_setup"]
+           "environments", "params_text", "accuracy_by_method", "orienter_acceptance", "campaign_setup",
+           "field_metrics", "reference_sources"]
 
 #: The first columns of every table with a row per instance.
 _INSTANCE_KEY_COLUMNS = (Column("instance", "instance", ""), Column("family", "family", ""), Column("n", "n", "d"))
@@ -68,8 +69,53 @@ def per_instance(scored_runs, instances, optima) -> Table:
             Column("reference_energy", "E*", ".6g"),
             Column("reference_proven", "proven", ""),
             Column("reference_solver", "found by", ""),
+            Column("reference_source", "source", ""),
             Column("argmin_differs_from_truth", "argmin E ≠ truth", ""),
         ],
+        rows=rows,
+    )
+
+
+def field_metrics(pair_rows, optima, instances) -> Table:
+    """The field's metrics per family and over all instances: :func:`qubo_bench.scoring.field_metrics_table`."""
+    rows = scoring.field_metrics_table(pair_rows, optima, instances)
+    return Table(
+        name="field_metrics",
+        title="The field's metrics (MQLib's first-equal, first-strict and mean deviation; mean rank), per "
+              "family and over all instances, each solver by its best energy over its seeds.",
+        columns=[Column("family", "instances of", ""), Column("solver", "solver", ""),
+                 Column("instances", "instances", "d"), Column("first_equal", "first-equal", ".2f"),
+                 Column("first_strict", "first-strict", ".2f"), Column("mean_deviation", "mean deviation", ".3g"),
+                 Column("mean_rank", "mean rank", ".2f")],
+        rows=rows,
+        notes=["first-equal: share of instances where the solver's best equals the best of the compared "
+               "solvers; first-strict: where it beats every other solver (by more than the energy "
+               "tolerance); mean deviation: mean relative gap of its best to the best-known E*, outside "
+               "reference values included; mean rank: 1 = best, ties share the mean rank, no solution "
+               "ranks last. Only QUBO solvers are compared, each at its own time limit."],
+    )
+
+
+def reference_sources(instances, optima) -> Table:
+    """Where each reference optimum comes from, when any comes from outside the store."""
+    rows = []
+    for key, ref in sorted(optima.items(), key=lambda kv: str(instances.get(kv[0], {}).get("label", kv[0]))):
+        outside = instances.get(key, {}).get("reference_value")
+        if outside is None:
+            continue
+        inst = instances.get(key, {})
+        rows.append({"instance": inst.get("label", key), "family": inst.get("family"), "n": inst.get("n"),
+                     "outside_value": outside["value"], "outside_source": outside["source"],
+                     "outside_proven": outside["proven"], "reference_energy": ref.energy,
+                     "reference_proven": ref.proven, "reference_source": ref.source,
+                     "reference_solver": ref.solver})
+    return Table(
+        name="reference_sources",
+        title="Reference optima from outside the store (the campaign's reference_values) beside the store's own.",
+        columns=[*_INSTANCE_KEY_COLUMNS, Column("outside_value", "outside value", ".10g"),
+                 Column("outside_source", "its source", ""), Column("outside_proven", "proven", ""),
+                 Column("reference_energy", "E* used", ".10g"), Column("reference_proven", "E* proven", ""),
+                 Column("reference_source", "E* from", ""), Column("reference_solver", "found by", "")],
         rows=rows,
     )
 

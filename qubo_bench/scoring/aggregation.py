@@ -3,11 +3,18 @@ per-family and accuracy tables, all as plain rows (lists of dicts).
 
 - **Reference optimum** E* of an instance: the proven optimum if some run proved one, else the
   best energy any counted run found. ``proven`` records which.
+- A reference value from outside (an instance record's ``reference_value``, a published
+  best-known, :mod:`qubo_bench.campaign.reference_values`) takes part: E* is the lower of it and
+  the store's best; when the two agree within the tolerance the store's run stays the
+  representative and the outside value's proof counts. A store energy below a *proven* outside
+  value is a contradiction (wrong value, or the wrong instance): the store's recomputed energy is
+  kept and a warning names the instance. ``source`` says where E* comes from.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections import defaultdict
 from dataclasses import dataclass
 
@@ -24,7 +31,7 @@ from qubo_bench.scoring.metrics import (
 )
 
 __all__ = ["Reference", "reference_optima", "score_runs", "instance_table", "solver_instance_table",
-           "summary_table", "SUMMARY_COLUMNS", "accuracy_table"]
+           "summary_table", "SUMMARY_COLUMNS", "accuracy_table", "field_metrics_table", "FIELD_METRIC_COLUMNS"]
 
 
 @dataclass(frozen=True)
@@ -42,13 +49,17 @@ class Reference:
         The run that attains it (a proven one when there is one); its solution is the one compared
         with the truth for "argmin E ≠ truth".
     solver : str
-        That run's solver label.
+        That run's solver label (None when E* comes from outside the store only).
+    source : str
+        ``"store"`` for a value found by a run of the store; the outside source when E* is an
+        outside value, or ``"store = SOURCE"`` when the two agree.
     """
 
     energy: float
     proven: bool
-    run_key: str
-    solver: str
+    run_key: str | None
+    solver: str | None
+    source: str = "store"
 
 
 def _has_solution(run) -> bool:
@@ -104,7 +115,29 @@ def reference_optima(runs, instances, references=None) -> dict:
         attaining.sort(key=lambda r: (not r.get("proven_optimal"), r["energy"], r["run_key"]))
         chosen = attaining[0]
         result[key] = Reference(float(best), bool(proven), chosen["run_key"], chosen["solver"])
+    for key, record in instances.items():
+        outside = record.get("reference_value")
+        if outside:
+            result[key] = _with_outside_value(result.get(key), outside, float(record.get("energy_scale") or 1.0),
+                                              record.get("label", key))
     return result
+
+
+def _with_outside_value(ref, outside: dict, scale: float, label: str) -> Reference:
+    """The reference optimum given the store's (``ref``, or None) and an outside value (module docstring)."""
+    value, source = float(outside["value"]), outside.get("source") or "outside value"
+    if ref is None:
+        return Reference(value, bool(outside.get("proven")), None, None, source)
+    tol = reference_tolerance(min(ref.energy, value), scale)
+    if value < ref.energy - tol:
+        return Reference(value, bool(outside.get("proven")), None, None, source)
+    if value <= ref.energy + tol:
+        return Reference(ref.energy, ref.proven or bool(outside.get("proven")), ref.run_key, ref.solver,
+                         f"store = {source}")
+    if outside.get("proven"):
+        warnings.warn(f"instance {label}: a run reached E = {ref.energy!r}, below the proven outside value "
+                      f"{value!r} ({source}); the run's recomputed energy is used", stacklevel=3)
+    return ref
 
 
 def score_runs(runs, instances, references=None) -> tuple[list, dict]:
@@ -151,6 +184,11 @@ def _nanmean(values) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
+def _nanmin(values) -> float:
+    values = [v for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    return float(min(values)) if values else math.nan
+
+
 def _nanmedian(values) -> float:
     values = [v for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))]
     return float(np.median(values)) if values else math.nan
@@ -171,7 +209,7 @@ def instance_table(scored_runs, instances, optima) -> list:
         ref = optima.get(key)
         differs = None
         if ref is not None and inst.get("has_truth"):
-            differs = runs_by_key[ref.run_key].get("truth_mismatch")
+            differs = runs_by_key.get(ref.run_key, {}).get("truth_mismatch")
             differs = None if differs is None else bool(differs)
             truth_energy = (inst.get("meta") or {}).get("truth_energy")
             if differs and truth_energy is not None and reached_reference(
@@ -185,6 +223,7 @@ def instance_table(scored_runs, instances, optima) -> list:
             "reference_energy": ref.energy if ref else math.nan,
             "reference_proven": ref.proven if ref else False,
             "reference_solver": ref.solver if ref else None,
+            "reference_source": ref.source if ref else None,
             "argmin_differs_from_truth": differs,
         })
     return rows
@@ -237,6 +276,8 @@ def solver_instance_table(scored_runs, *, n_boot: int = 1000, seed: int = 0) -> 
             "median_time": _nanmedian([r.get("wall_time") for r in valid]),
             "proof_rate": success_probability([bool(r.get("proven_optimal")) for r in valid]),
             "mean_gap": _nanmean([r.get("gap") for r in valid]),
+            "best_energy": min((float(r["energy"]) for r in valid if _has_solution(r)), default=math.nan),
+            "best_gap": _nanmin([r.get("gap") for r in valid]),
             "accuracy": _nanmean([r.get("accuracy") for r in valid]),
             "accuracy_up_to_flip": _nanmean([r.get("accuracy_up_to_flip") for r in valid]),
             "read_success_probability": read_p,
@@ -359,3 +400,89 @@ def accuracy_table(rows) -> list:
             "mean_time": float(times.mean()) if len(ok) else math.nan,
         })
     return table
+
+
+#: Columns of :func:`field_metrics_table`, in display order.
+FIELD_METRIC_COLUMNS = ("family", "solver", "instances", "first_equal", "first_strict", "mean_deviation",
+                        "mean_rank")
+
+
+def _ranks(values, tolerances) -> list:
+    """Fractional ranks (1 = best) of ``values``, lower is better; values within the tolerance of
+    the best of their group tie and share the mean of their positions; NaN (no solution) ties last."""
+    order = sorted(range(len(values)), key=lambda k: (math.isnan(values[k]), values[k]))
+    ranks = [0.0] * len(values)
+    position = 0
+    while position < len(order):
+        first = order[position]
+        group = [first]
+        while position + len(group) < len(order):
+            nxt = order[position + len(group)]
+            same = (math.isnan(values[first]) and math.isnan(values[nxt])) or (
+                not math.isnan(values[nxt]) and values[nxt] <= values[first] + tolerances[first])
+            if not same:
+                break
+            group.append(nxt)
+        for k in group:
+            ranks[k] = position + (len(group) + 1) / 2.0
+        position += len(group)
+    return ranks
+
+
+def field_metrics_table(pair_rows, optima, instances) -> list:
+    """The field's metrics per solver over each family's instances and over all instances.
+
+    Computed from the (instance, solver) rows of :func:`solver_instance_table`, each solver
+    represented on an instance by its best energy over its runs (seeds); only QUBO solvers
+    (``kind == "solver"``) are compared, on the instances where they ran (skips are left out;
+    errors and runs without a solution count as no solution):
+
+    - ``first_equal`` (MQLib): share of the instances on which the solver's best energy equals the
+      best of all compared solvers (within the energy tolerance);
+    - ``first_strict`` (MQLib): share of the instances on which it is lower than every other
+      solver's by more than the tolerance (instances with at least two solvers);
+    - ``mean_deviation``: mean over the instances with a solution of the relative gap of its best
+      energy to the best-known E* (the reference optimum, outside values included), as ``mean_gap``;
+    - ``mean_rank``: mean over instances of its rank among the compared solvers (1 = best; ties
+      within the tolerance share the mean rank, no solution ranks last).
+
+    Rows have ``family = "all"`` for the whole instance set.
+    """
+    by_instance = defaultdict(list)
+    for row in pair_rows:
+        if row.get("kind", "solver") == "solver":
+            by_instance[row["instance_key"]].append(row)
+    per_solver = defaultdict(lambda: defaultdict(list))  # group -> solver -> [(equal, strict, deviation, rank)]
+    for key, rows in by_instance.items():
+        scale = float(instances.get(key, {}).get("energy_scale") or 1.0)
+        values = [float(r["best_energy"]) if r.get("best_energy") is not None else math.nan for r in rows]
+        finite = [v for v in values if not math.isnan(v)]
+        best = min(finite) if finite else math.nan
+        tolerances = [reference_tolerance(v, scale) if not math.isnan(v) else 0.0 for v in values]
+        ranks = _ranks(values, tolerances)
+        ref = optima.get(key)
+        for k, row in enumerate(rows):
+            value = values[k]
+            equal = not math.isnan(value) and reached_reference(value, best, scale)
+            others = [v for j, v in enumerate(values) if j != k]
+            strict = None if not others else bool(
+                equal and all(math.isnan(v) or v > value + reference_tolerance(value, scale) for v in others))
+            deviation = relative_gap(value, ref.energy, scale) if ref is not None else math.nan
+            entry = (equal, strict, deviation, ranks[k])
+            for group in (row.get("family"), "all"):
+                per_solver[group][row["solver"]].append(entry)
+    out = []
+    for group in sorted(per_solver, key=lambda g: (g == "all", str(g))):
+        for solver in sorted(per_solver[group]):
+            entries = per_solver[group][solver]
+            strict = [e[1] for e in entries if e[1] is not None]
+            out.append({
+                "family": group,
+                "solver": solver,
+                "instances": len(entries),
+                "first_equal": success_probability([e[0] for e in entries]),
+                "first_strict": success_probability(strict) if strict else math.nan,
+                "mean_deviation": _nanmean([e[2] for e in entries]),
+                "mean_rank": float(np.mean([e[3] for e in entries])),
+            })
+    return out

@@ -53,6 +53,7 @@ def read_scored(source, *, references=None, labels=None, require_runs=False) -> 
         Raise :class:`InputError` when the store holds no runs.
     """
     from qubo_bench.campaign.bounds import attach_bounds
+    from qubo_bench.campaign.reference_values import attach_reference_values
     from qubo_bench.campaign.store import ResultStore
 
     if isinstance(source, ResultStore):
@@ -66,6 +67,7 @@ def read_scored(source, *, references=None, labels=None, require_runs=False) -> 
             runs, instances, environments = store.runs(), store.instances(), store.environments()
         source = path
     instances = attach_bounds(instances, path)  # certified lower bounds (issue 12), where stored
+    instances = attach_reference_values(instances, path)  # reference optima from outside (issue 19)
     if require_runs and not runs:
         raise InputError(f"{source}: the results database holds no runs")
     if labels is not None:
