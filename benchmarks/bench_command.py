@@ -10,6 +10,8 @@ Sections (all by default):
   ``--overhead-repeats`` (5) runs of MQLib's BURER2002 (``--mqlib`` binary) at n = 250 (bqp250.1)
   and at a dense Gaussian n = 3 000; the first run writes the problem file, the next ones reuse it
   (per-run: write, program wall, MQLib's own seconds, parse).
+- ``table``: not a measurement: the side-by-side table of a campaign's results store (``--db``, read
+  only; default reports/mqlib/results.sqlite), per family, size and solver (``--table-out`` FILE).
 - ``verify``: MQLib's reported value v of its own solution x against qubo-bench's energy of s = 2x − 1
   (E = c − v) on bqp250.1–10 and on dense Gaussian and geometric problems.
 
@@ -137,7 +139,47 @@ def bench_verify(args) -> None:
     RESULTS["verify"] = rows
 
 
-SECTIONS = {"convert": bench_convert, "overhead": bench_overhead, "verify": bench_verify}
+def bench_table(args) -> None:
+    """The side-by-side table of a results store (read only): per family, size and solver, runs reaching E*,
+    the median time to E* read from the stored traces, and the median gap. Written to ``--table-out``."""
+    from qubo_bench.report.scale import is_rule_skip, nominal_size, time_to_target
+    from qubo_bench.scoring import read_scored
+
+    scored = read_scored(args.db, require_runs=True)
+    groups: dict = {}
+    for r in scored.scored:
+        if r.get("kind", "solver") != "solver" or is_rule_skip(r):
+            continue
+        family = r.get("family") or "?"
+        size = "250" if family == "bqp250" else str(nominal_size(int(r["n"])))
+        groups.setdefault((family, size, r["solver"].split("@")[0]), []).append(r)
+    lines = ["| family | n | solver | runs reaching E* | median time to E* [s] † | median gap | median wall [s] † |",
+             "| --- | ---: | --- | ---: | ---: | ---: | ---: |"]
+    order = {"bqp250": 0, "gaps3d": 1, "attachments3d": 2, "nonmanifold3d": 3, "random2d": 4}
+    for (family, size, solver), runs in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 9), int(kv[0][1]), kv[0][2])):
+        reached = sum(bool(r.get("reached")) for r in runs)
+        times = sorted(time_to_target(r, 0.0) for r in runs)
+        median_time = statistics.median(times)
+        gaps = [r["gap"] for r in runs if r.get("gap") is not None and np.isfinite(r["gap"])]
+        walls = [r["wall_time"] for r in runs if r.get("wall_time") is not None]
+        failed = sum(r["status"] not in ("ok", "timeout") for r in runs)
+        lines.append(f"| {family} | {size} | {solver} | {reached} of {len(runs)}" + (f" ({failed} failed)" if failed else "")
+                     + f" | {'∞' if not np.isfinite(median_time) else f'{median_time:.2f}'} | "
+                     f"{statistics.median(gaps) if gaps else float('nan'):.3g} | "
+                     f"{statistics.median(walls) if walls else float('nan'):.1f} |")
+    notes = ["", "E*: the best energy any run found, or the published best-known where the campaign names one "
+             "(bqp250, `reference_values`). Time to E*: from each run's stored anytime trace (MQLib's history of new "
+             "bests for the command solver; the final energy bounds every trace value from below); a median of ∞ "
+             "means fewer than half the runs reached E*. Gap: relative to |E*|.",
+             "† wall-clock values: this is a **time-budget** campaign (equal seconds per size, not equal work) on a "
+             "shared 2-core machine, so they depend on its load (reports/mqlib/README.md)."]
+    text = "\n".join(lines + notes) + "\n"
+    print(text)
+    if args.table_out:
+        args.table_out.write_text(text)
+
+
+SECTIONS = {"convert": bench_convert, "overhead": bench_overhead, "verify": bench_verify, "table": bench_table}
 
 
 def main(argv=None) -> int:
@@ -150,13 +192,16 @@ def main(argv=None) -> int:
     parser.add_argument("--convert-repeats", type=int, default=3)
     parser.add_argument("--overhead-repeats", type=int, default=5)
     parser.add_argument("--tmp", default=None, help="directory for the temporary problem files")
+    parser.add_argument("--db", type=Path, default=ROOT.parent / "reports" / "mqlib" / "results.sqlite",
+                        help="table: the results store to read")
+    parser.add_argument("--table-out", type=Path, default=None, help="table: also write the Markdown table here")
     parser.add_argument("--json", type=Path, default=None, help="also write the numbers to this file")
     args = parser.parse_args(argv)
     unknown = [name for name in args.sections if name not in SECTIONS]
     if unknown:
         parser.error(f"unknown section {unknown[0]!r}; choose from {', '.join(SECTIONS)}")
     print(f"qubo-bench command-solver benchmarks; {load()}")
-    for name in args.sections or list(SECTIONS):
+    for name in args.sections or [name for name in SECTIONS if name != "table"]:
         SECTIONS[name](args)
     if args.json:
         args.json.write_text(json.dumps(RESULTS, indent=1, default=str))

@@ -224,6 +224,9 @@ class CommandSolver(Solver):
 
     def __init__(self, *, command: str | None = None, input: str = "mqlib", output: str = "mqlib",
                  grace: float = 10.0, default_time_limit: float = 10.0):
+        if isinstance(command, (tuple, list)):
+            raise ParameterError("command: parameter command must be one string, got a list (a comma in a --param "
+                                 "value splits it; write the command in a campaign file's params instead)")
         if not isinstance(command, str) or not command.strip():
             raise ParameterError("command: parameter command is required: the program and its arguments, with "
                                  "{problem} (and {time_limit}, {seed}, {output_file} where it takes them)")
