@@ -12,7 +12,7 @@ import pytest
 
 from qubo_bench.cli import main
 from qubo_bench.commands.convert import SUFFIX_FORMATS
-from qubo_bench.instance import Instance, save_instance
+from qubo_bench.instance import save_instance
 from solvers import formats
 from solvers.command import parse_mqlib_output
 from solvers.problem import sparsify

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from solvers.formats.errors import ProblemFileError
-from solvers.formats.qubo_text import (FastPathError, comment_constant, constant_comment, data_lines, ising_to_qubo,
+from solvers.formats.qubo_text import (FastPathError, comment_constant, data_lines, ising_to_qubo,
                                        matrix_from_entries, matrix_from_table, parse_ints, qubo_to_ising, read_checked,
-                                       read_table, write_qubo_block)
+                                       read_table, write_comments, write_qubo_block)
 from solvers.problem import IsingProblem
 
 __all__ = ["read_mqlib", "write_mqlib", "MQLIB_OBJECTIVE"]
@@ -77,7 +77,7 @@ def read_mqlib(path, *, kind: str = "qubo") -> IsingProblem:
     """
     if kind not in ("qubo", "maxcut"):
         raise ValueError(f"kind must be 'qubo' or 'maxcut', got {kind!r}")
-    n, W, constant = read_checked(path, lambda: _read_fast(path), lambda: _read_slow(path))
+    _, W, constant = read_checked(path, lambda: _read_fast(path), lambda: _read_slow(path))
     meta = {"source": os.fspath(path), "format": f"mqlib-{kind}"}
     if kind == "qubo":
         problem = qubo_to_ising(W, name=Path(path).stem, meta=meta)
@@ -97,10 +97,7 @@ def write_mqlib(path, problem: IsingProblem, *, comment: str | None = None) -> f
     """
     W, constant = ising_to_qubo(problem)
     with open(path, "w", encoding="utf-8") as stream:
-        stream.write("# QUBO to maximise x'Wx, x in {0,1}^n (MQLib format)\n")
-        stream.write(f"# {constant_comment(constant, MQLIB_OBJECTIVE)}\n")
-        if comment:
-            for line in str(comment).splitlines():
-                stream.write(f"# {line}\n")
+        write_comments(stream, "#", "QUBO to maximise x'Wx, x in {0,1}^n (MQLib format)", constant, MQLIB_OBJECTIVE,
+                       comment)
         write_qubo_block(stream, W)
     return constant

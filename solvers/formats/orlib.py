@@ -110,7 +110,7 @@ def read_orlib(path, *, index: int | None = None) -> IsingProblem:
         index = 1
     if not 1 <= index <= count:
         raise ProblemFileError(f"OR-Library index {index} out of range: {path} holds problems 1..{count}")
-    n, W = found[int(index)]
+    _, W = found[int(index)]
     meta = {"source": os.fspath(path), "format": "orlib", "index": int(index)}
     return qubo_to_ising(W, name=f"{Path(path).stem}.{index}", meta=meta)
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from solvers.formats.errors import ProblemFileError
-from solvers.formats.qubo_text import (FastPathError, comment_constant, constant_comment, ising_to_qubo,
+from solvers.formats.qubo_text import (FastPathError, comment_constant, ising_to_qubo, write_comments,
                                        matrix_from_entries, matrix_from_table, qubo_to_ising, read_checked,
                                        read_table, upper_nonzeros, write_entries)
 from solvers.problem import IsingProblem
@@ -65,7 +65,7 @@ def _read_slow(path):
 
 def read_qubo(path) -> IsingProblem:
     """A ``.qubo`` file (qbsolv's format, see the module doc) as an Ising problem, E(s) = c + Σ P_ij x_i x_j."""
-    n, W, constant = read_checked(path, lambda: _read_fast(path), lambda: _read_slow(path))
+    _, W, constant = read_checked(path, lambda: _read_fast(path), lambda: _read_slow(path))
     W = -W  # minimise Σ P x x = maximise xᵀ(−W)x with the off-diagonal halved above
     meta = {"source": os.fspath(path), "format": "qubo"}
     problem = qubo_to_ising(W, name=Path(path).stem, meta=meta)
@@ -78,11 +78,8 @@ def write_qubo(path, problem: IsingProblem, *, comment: str | None = None) -> fl
     diagonal = int(np.count_nonzero(W.diagonal()))
     couplers = upper_nonzeros(W) - diagonal
     with open(path, "w", encoding="utf-8") as stream:
-        stream.write("c QUBO to minimise sum_{i<=j} P_ij x_i x_j, x in {0,1}^n (qbsolv .qubo format, 0-based)\n")
-        stream.write(f"c {constant_comment(constant, QUBO_OBJECTIVE)}\n")
-        if comment:
-            for line in str(comment).splitlines():
-                stream.write(f"c {line}\n")
+        write_comments(stream, "c", "QUBO to minimise sum_{i<=j} P_ij x_i x_j, x in {0,1}^n (qbsolv .qubo format, "
+                       "0-based)", constant, QUBO_OBJECTIVE, comment)
         stream.write(f"p qubo 0 {problem.n} {diagonal} {couplers}\n")
         write_entries(stream, W, base=0, part="diagonal", scale=-1.0)  # P_ii = −W_ii
         write_entries(stream, W, base=0, part="offdiagonal", scale=-2.0)  # P_ij = −2 W_ij, exact

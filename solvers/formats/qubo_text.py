@@ -37,7 +37,7 @@ from solvers.memory import require_memory
 from solvers.problem import IsingProblem
 
 __all__ = ["qubo_to_ising", "ising_to_qubo", "number_text", "data_lines", "parse_ints", "matrix_from_entries",
-           "write_qubo_block", "write_entries", "upper_nonzeros", "constant_comment", "comment_constant",
+           "write_qubo_block", "write_entries", "upper_nonzeros", "constant_comment", "comment_constant", "write_comments",
            "read_table", "matrix_from_table", "FastPathError", "read_checked"]
 
 #: Files up to this size are read a second time, line by line, to name the bad line of a file the
@@ -240,6 +240,13 @@ def write_entries(stream, W, *, base: int, part: str = "upper", scale: float = 1
 def constant_comment(constant: float, objective: str) -> str:
     """The comment text (without its comment mark) that states c: ``Ising energy E(s) = c <objective>``."""
     return f"Ising energy E(s) = {number_text(constant)} {objective} with s = 2x - 1"
+
+
+def write_comments(stream, mark: str, title: str, constant: float, objective: str, comment: str | None) -> None:
+    """A text file's comment lines: its ``title``, the :func:`constant_comment`, then each line of ``comment``."""
+    stream.write(f"{mark} {title}\n{mark} {constant_comment(constant, objective)}\n")
+    for line in str(comment or "").splitlines():
+        stream.write(f"{mark} {line}\n")
 
 
 _CONSTANT = re.compile(r"^\s*[#c]\s*Ising energy E\(s\) = (\S+) ")
