@@ -20,12 +20,14 @@ when it differs). The program's values are in its input format's objective and b
 :func:`value_to_energy`: E = c − v for ``mqlib`` and ``orlib`` (maximise xᵀWx), E = c + v for ``qubo``
 (minimise), E = v for ``npz`` and ``bqm`` (the Ising energy), c being the constant the file cannot
 hold. The history of new bests becomes the run's trace, each time shifted by the seconds from the
-start of the run to the program's launch (the problem file is written in between), each energy no
-lower than the recomputed final energy (a claim below the returned spins is not believed).
+start of the run to the program's launch, without the writing of the problem file (done once per
+problem, in ``info["write_seconds"]`` and the wall time), each energy no lower than the recomputed
+final energy (a claim below the returned spins is not believed).
 
 **Failures.** A missing executable, a non-zero exit, a program still running ``grace`` seconds after
-its time limit (killed, with its process group), output that does not parse and a wrong number of
-values each raise :class:`CommandFailed` with one line; the harness records it as that run's error.
+its time limit (counted like the trace, from the start of the run without the file's writing;
+killed, with its process group), output that does not parse and a wrong number of values each raise
+:class:`CommandFailed` with one line; the harness records it as that run's error.
 
 **Sandbox.** The program runs in its own process group and is killed with its parent (Linux's
 ``PR_SET_PDEATHSIG``), so a campaign's hard limit, which kills the worker, ends it too.
@@ -212,8 +214,9 @@ class CommandSolver(Solver):
     output : {"mqlib", "spins", "json"}
         How the answer is read.
     grace : float
-        Seconds after the time limit (counted from the start of the run) before the program is
-        killed; keep time limit + grace below a campaign's ``hard_limit``.
+        Seconds after the time limit (counted from the start of the run, without the writing of the
+        problem file) before the program is killed; keep the file's writing + time limit + grace
+        below a campaign's ``hard_limit``.
     default_time_limit : float
         What ``{time_limit}`` says when the run has no time limit (the program is killed
         ``grace`` seconds after it all the same).
@@ -293,7 +296,9 @@ class CommandSolver(Solver):
             values = {"problem": path, "time_limit": format(limit, "g"), "seed": str(seed), "output_file": output_file}
             argv = [word.format(**values) for word in self._words]
             reads_file = any("{output_file}" in word for word in self._words)
-            launch = deadline.elapsed()
+            # The problem file is written once per problem (the harness's conversion, not the program's work):
+            # neither the kill deadline nor the trace counts it; wall_time and info["write_seconds"] do.
+            launch = deadline.elapsed() - (written - started)
             stdout, program_seconds = self._run(argv, run_directory, kill_at=limit + self.grace - launch)
             parsing = time.perf_counter()
             text = stdout
