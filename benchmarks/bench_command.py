@@ -58,10 +58,10 @@ def bench_convert(args) -> None:
         for n in args.convert_n:
             header(f"convert, dense Gaussian n = {n} ({(n * (n + 1)) // 2} upper-triangle entries)")
             source = Path(directory) / f"g{n}.npz"
-            formats.write_energy_npz(source, dense_gaussian(n, seed=n))
+            formats.write_energy_npz(source, dense_gaussian(n, seed=n))  # the same problem in every process
             repeats = 1 if n >= 5000 else args.convert_repeats
             print(f"  source energy .npz: {source.stat().st_size / 1e6:.1f} MB", flush=True)
-            for kind in ("mqlib", "orlib", "qubo", "bqm"):
+            for kind in args.convert_formats:
                 target = Path(directory) / f"g{n}{SUFFIX[kind]}"
                 back = Path(directory) / f"back{n}.npz"
                 write = statistics.median(_timed_convert(source, target) for _ in range(repeats))
@@ -190,6 +190,8 @@ def main(argv=None) -> int:
                         help="the MQLib binary (built outside the repository, see reports/mqlib/README.md)")
     parser.add_argument("--convert-n", type=int, nargs="+", default=[10000])
     parser.add_argument("--convert-repeats", type=int, default=3)
+    parser.add_argument("--convert-formats", nargs="+", default=["mqlib", "orlib", "qubo", "bqm"],
+                        help="convert: the formats to measure (one process per format runs them side by side)")
     parser.add_argument("--overhead-repeats", type=int, default=5)
     parser.add_argument("--tmp", default=None, help="directory for the temporary problem files")
     parser.add_argument("--db", type=Path, default=ROOT.parent / "reports" / "mqlib" / "results.sqlite",
