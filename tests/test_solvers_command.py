@@ -128,7 +128,7 @@ def test_campaign_with_command_solvers_loses_no_run(tmp_path):
     from qubo_bench.campaign.executors import LocalExecutor
     from qubo_bench.campaign.runner import run_campaign
     from qubo_bench.campaign.schema import parse_campaign
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.store import ResultStore
 
     good, bad = command("mqlib", "mqlib"), command("mqlib", "mqlib", "--fail", "exit")
     text = f"""

@@ -139,7 +139,7 @@ def store_reference_values(db, matched: dict) -> None:
 
 def stored_reference_values(db) -> dict:
     """``instance_key -> {"value", "source", "proven", "file"}`` as stored; {} without the table. Reads only."""
-    from qubo_bench.campaign.store_schema import read_only_uri
+    from qubo_bench.results.sql_schema import read_only_uri
 
     if not os.path.isfile(os.fspath(db)):
         return {}

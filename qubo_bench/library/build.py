@@ -75,7 +75,7 @@ def _build_one(spec, inst, directory: str, formats) -> dict:
     """Generate, assemble and write one instance; its manifest record."""
     from qubo_bench import __version__
     from qubo_bench.campaign.keys import instance_key
-    from qubo_bench.campaign.store import encode_spins
+    from qubo_bench.results.store import encode_spins
     from qubo_bench.energy_model import assemble_instance
     from qubo_bench.generators import generate
     from qubo_bench.library.best_known import argmin_differs, load_instance_truth, solution_scores

@@ -65,7 +65,7 @@ def _candidates(runs, keys) -> list:
 
 
 def _update_record(record: dict, runs: list, bound_rows: list, truth, store_name: str, summary: UpdateSummary) -> None:
-    from qubo_bench.campaign.store import decode_spins, encode_spins
+    from qubo_bench.results.store import decode_spins, encode_spins
     from qubo_bench.library.best_known import argmin_differs, optimality_of, solution_scores
     from qubo_bench.scoring.certificates import certified_gap
     from qubo_bench.scoring.metrics import reference_tolerance
