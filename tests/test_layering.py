@@ -105,7 +105,7 @@ FLOORS = [
     ("results", ["qubo_bench.results"]),
     ("orienters", ["qubo_bench.orienters"]),
     ("sandbox", ["qubo_bench.sandbox"]),
-    ("campaign", ["qubo_bench.campaign"]),
+    ("campaign", ["qubo_bench.campaign", "qubo_bench.library"]),
     ("report", ["qubo_bench.report"]),
     ("reproduce", ["qubo_bench.reproduce"]),
     ("commands", ["qubo_bench.commands", "qubo_bench.cli", "qubo_bench.__main__"]),

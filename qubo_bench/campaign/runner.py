@@ -110,12 +110,12 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
         store.record_instance(inst.record())
         prepared.append(inst)
     prepare_time = time.monotonic() - began
-    if campaign.reference_values is not None:
-        from qubo_bench.campaign.reference_values import match_reference_values, store_reference_values
+    if results.reference_values is not None:
+        from qubo_bench.results.reference_values import match_reference_values, store_reference_values
 
         records = {inst.key: inst.record() for inst in prepared}
         store_reference_values(store.path, match_reference_values(campaign.reference_rows, records,
-                                                                  file=campaign.reference_values))
+                                                                  file=results.reference_values))
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
     run_keys = {task["run_key"]: task["solver"] for task, _ in plan}
@@ -191,7 +191,7 @@ def reference_optima_of(store, references=None) -> dict:
     from qubo_bench.scoring import reference_optima
 
     from qubo_bench.results.bounds_table import attach_bounds
-    from qubo_bench.campaign.reference_values import attach_reference_values
+    from qubo_bench.results.reference_values import attach_reference_values
 
     instances = attach_reference_values(attach_bounds(store.instances(), store.path), store.path)
     return reference_optima(store.runs(), instances, references)

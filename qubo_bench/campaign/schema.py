@@ -316,7 +316,7 @@ def parse_campaign(text: str, *, path: str = "<campaign>", base_dir: str | None 
     name = settings.get("name") or os.path.splitext(os.path.basename(path))[0]
     reference_values, reference_rows = None, ()
     if settings.get("reference_values") is not None:
-        from qubo_bench.campaign.reference_values import read_reference_csv
+        from qubo_bench.results.reference_values import read_reference_csv
 
         reference_values = os.path.join(base_dir, settings["reference_values"])
         try:

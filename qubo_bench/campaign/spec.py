@@ -116,7 +116,7 @@ class Campaign:
         Seconds a worker may take to start and warm a solver up (None: the sandbox default,
         :data:`~qubo_bench.sandbox.limits.DEFAULT_SETUP_LIMIT`).
     reference_values : str or None
-        A CSV of reference optima from outside (:mod:`~qubo_bench.campaign.reference_values`).
+        A CSV of reference optima from outside (:mod:`~qubo_bench.results.reference_values`).
     reference_rows : tuple of dict
         Its rows, read when the campaign was parsed.
     """

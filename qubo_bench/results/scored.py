@@ -53,7 +53,7 @@ def read_scored(source, *, references=None, labels=None, require_runs=False) -> 
         Raise :class:`InputError` when the store holds no runs.
     """
     from qubo_bench.results.bounds_table import attach_bounds
-    from qubo_bench.campaign.reference_values import attach_reference_values
+    from qubo_bench.results.reference_values import attach_reference_values
     from qubo_bench.results.store import ResultStore
 
     if isinstance(source, ResultStore):

@@ -4,7 +4,7 @@ per-family and accuracy tables, all as plain rows (lists of dicts).
 - **Reference optimum** E* of an instance: the proven optimum if some run proved one, else the
   best energy any counted run found. ``proven`` records which.
 - A reference value from outside (an instance record's ``reference_value``, a published
-  best-known, :mod:`qubo_bench.campaign.reference_values`) takes part: E* is the lower of it and
+  best-known, :mod:`qubo_bench.results.reference_values`) takes part: E* is the lower of it and
   the store's best; when the two agree within the tolerance the store's run stays the
   representative and the outside value's proof counts. A store energy below a *proven* outside
   value is a contradiction (wrong value, or the wrong instance): the store's recomputed energy is
