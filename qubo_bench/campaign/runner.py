@@ -110,12 +110,12 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
         store.record_instance(inst.record())
         prepared.append(inst)
     prepare_time = time.monotonic() - began
-    if results.reference_values is not None:
+    if campaign.reference_values is not None:
         from qubo_bench.results.reference_values import match_reference_values, store_reference_values
 
         records = {inst.key: inst.record() for inst in prepared}
         store_reference_values(store.path, match_reference_values(campaign.reference_rows, records,
-                                                                  file=results.reference_values))
+                                                                  file=campaign.reference_values))
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
     run_keys = {task["run_key"]: task["solver"] for task, _ in plan}
