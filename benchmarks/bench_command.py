@@ -143,7 +143,7 @@ def bench_table(args) -> None:
     """The side-by-side table of a results store (read only): per family, size and solver, runs reaching E*,
     the median time to E* read from the stored traces, and the median gap. Written to ``--table-out``."""
     from qubo_bench.report.scale import is_rule_skip, nominal_size, time_to_target
-    from qubo_bench.scoring import read_scored
+    from qubo_bench.results.scored import read_scored
 
     scored = read_scored(args.db, require_runs=True)
     groups: dict = {}

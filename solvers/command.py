@@ -240,6 +240,7 @@ class CommandSolver(Solver):
         self.default_time_limit = check_float("command", "default_time_limit", default_time_limit, positive=True)
         self._words = self._parse_template(command)
         self._files = None  # (directory, {(content hash, format): (path, constant)}), made on first use
+        self._last = None  # (problem, its key): the worker hands the same object to every seed
 
     @staticmethod
     def _parse_template(command: str) -> list[str]:
@@ -273,7 +274,10 @@ class CommandSolver(Solver):
             weakref.finalize(self, shutil.rmtree, directory, True)
             self._files = (directory, {})
         directory, written = self._files
+        if self._last is not None and self._last[0] is problem and self._last[1] in written:
+            return written[self._last[1]]  # the same (immutable) problem object: no rehash (1.7 s at n = 3 000)
         key = (problem.content_hash(), self.input)
+        self._last = (problem, key)
         if key not in written:
             for path, _ in written.values():  # keep one problem file: instances can be large
                 os.unlink(path)
