@@ -155,7 +155,7 @@ def test_verify_passes_on_the_built_library_and_reports_each_changed_file(tmp_pa
 
 
 def _store_with_runs(path, rows):
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.store import ResultStore
 
     with ResultStore(path) as store:
         for row in rows:

@@ -137,7 +137,7 @@ def update_library(directory, db) -> UpdateSummary:
     """
     from qubo_bench.library.best_known import load_instance_truth
     from qubo_bench.library.manifest import file_sha256, read_manifest, write_manifest
-    from qubo_bench.scoring import read_scored
+    from qubo_bench.results.scored import read_scored
 
     directory = os.fspath(directory)
     manifest = read_manifest(directory)
