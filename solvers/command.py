@@ -224,6 +224,9 @@ class CommandSolver(Solver):
 
     name = "command"
     accepts_sparse = True  # npz and bqm hold a sparse Q; the text formats are written from it
+    #: The program is handed {time_limit} on either budget and decides itself how to use it (MQLib's
+    #: heuristics search until it); on a time budget the run is recorded as such.
+    supports_time_budget = True
 
     def __init__(self, *, command: str | None = None, input: str = "mqlib", output: str = "mqlib",
                  grace: float = 10.0, default_time_limit: float = 10.0):
