@@ -77,7 +77,7 @@ def test_export_2d_svg_with_truth(tmp_path, capsys):
 def test_export_db_calls_the_campaign_exporter(tmp_path, capsys, monkeypatch):
     calls = []
     fake = types.ModuleType("qubo_bench.results.export")
-    fake.export_results = lambda db_path, fmt, out_path: calls.append((db_path, fmt, out_path))
+    fake.export_results = lambda db_path, fmt, out_path, table="runs": calls.append((db_path, fmt, out_path))
     monkeypatch.setitem(sys.modules, "qubo_bench.results.export", fake)
     db = tmp_path / "results.db"
     db.write_bytes(b"")
