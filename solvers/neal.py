@@ -40,7 +40,7 @@ import neal
 import numpy as np
 
 from solvers._dense_kernels import anneal_dense
-from solvers._params import ParameterError, check_choice, check_float, check_int
+from solvers.params import ParameterError, check_choice, check_float, check_int
 from solvers.dimod_sampling import NumbaEngineMixin, PresetStartsMixin, SamplerSolver, num_couplings, repeat_samples
 from solvers.memory import require_memory
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from qubo_bench.commands._options import parse_params, positive_seconds
+from qubo_bench.commands._options import parse_params, positive_seconds, solver_seed
 from qubo_bench.errors import InputError
 
 NAME = "solve"
@@ -29,10 +29,10 @@ def add_arguments(parser) -> None:
                         "time budget, else work)")
     parser.add_argument("--hard-limit", type=float, default=None, metavar="H",
                         help="wall-clock seconds after which the solver's process is killed "
-                        "(default 2T + 30 with --time-limit T, else none)")
+                        "(default 2T + 30 with --time-limit T, else 600)")
     parser.add_argument("--setup-limit", type=float, default=None, metavar="S",
                         help="seconds the solver's process may take to start (default 300)")
-    parser.add_argument("--seed", type=int, default=None, metavar="S", help="random seed in [0, 2**32)")
+    parser.add_argument("--seed", type=solver_seed, default=None, metavar="S", help="random seed in [0, 2**32)")
     parser.add_argument("--index", type=int, default=None, metavar="K",
                         help="instance number (1-based) in an OR-Library file")
     parser.add_argument("--method", default=None, help="geometry only: assembly method (default boundary)")
@@ -59,21 +59,22 @@ def _text(problem, result) -> str:
 
 
 def run(args) -> int:
+    import warnings
+
     from qubo_bench.sandbox.factory import build_component
     from qubo_bench.sandbox.limits import DEFAULT_SETUP_LIMIT
     from qubo_bench.sandbox.limits import hard_limit as hard_limit_of
     from qubo_bench.sandbox.one_off import solve_in_sandbox
     from qubo_bench.problem_files import load_problem
+    from solvers.harness import HarnessWarning, overrun_slack
 
     params = parse_params(args.param)
     time_limit = positive_seconds("--time-limit", args.time_limit)
-    hard_limit = positive_seconds("--hard-limit", args.hard_limit)
+    hard_limit = positive_seconds("--hard-limit", args.hard_limit) or hard_limit_of(time_limit)
     setup_limit = positive_seconds("--setup-limit", args.setup_limit) or DEFAULT_SETUP_LIMIT
-    if hard_limit is None and time_limit is not None:
-        hard_limit = hard_limit_of(time_limit)
-    if hard_limit is not None and time_limit is not None and hard_limit < time_limit:
+    if time_limit is not None and hard_limit < time_limit:
         raise InputError(f"--hard-limit {hard_limit:g} is below --time-limit {time_limit:g}")
-    solver = build_component("solver", args.solver, params)  # unknown names, bad parameters: fail here, at once
+    solver = build_component("solver", args.solver, params)  # unknown names, bad parameters: fail here, before any work
     budget = args.budget
     if budget is None:
         budget = "time" if time_limit is not None and getattr(solver, "supports_time_budget", False) else "work"
@@ -82,21 +83,24 @@ def run(args) -> int:
     if budget == "time" and not getattr(solver, "supports_time_budget", False):
         raise InputError(f"solver {args.solver!r} has no time budget (it ends on its work budget); use --budget work")
     problem = load_problem(args.problem, index=args.index, method=args.method, eps=args.eps)
-    skipped, reason = solver.skip(problem)
-    if not skipped and time_limit is not None and hasattr(solver, "skip_time_limit"):
-        skipped, reason = solver.skip_time_limit(problem, time_limit)
-    if skipped:
-        raise InputError(f"solver {args.solver!r} cannot solve this problem: {reason}")
     # The solver runs in a worker process: a hang is killed at the hard limit, a crash cannot
-    # take this process with it.
+    # take this process with it. The harness there decides a skip and checks every claim.
     outcome = solve_in_sandbox(problem, args.solver, params, seed=args.seed, time_limit=time_limit, budget=budget,
-                            hard_limit=hard_limit, setup_limit=setup_limit)
+                               hard_limit=hard_limit, setup_limit=setup_limit)
     result = outcome.get("result")
     if result is None:
         what = "timed out" if outcome["status"] == "timeout" else "failed"
         raise InputError(f"solver {args.solver!r} {what}: {outcome.get('message') or outcome['status']}")
-    if result.status == "error":
-        raise InputError(f"solver {args.solver!r} failed: {result.info.get('error', 'unknown error')}")
+    if result.status == "skipped":
+        raise InputError(f"solver {args.solver!r} cannot solve this problem: {result.info.get('reason')}")
+    if result.status in ("error", "failed"):
+        raise InputError(f"solver {args.solver!r} {result.status}: {result.info.get('error', 'unknown error')}")
+    if result.info.get("overrun_seconds") is not None:
+        warnings.warn(f"solver {args.solver!r} ran {result.wall_time:.3g} s with --time-limit {time_limit:g} "
+                      f"(more than the allowed slack of {overrun_slack(time_limit):.3g} s over it)", HarnessWarning)
+    for key in ("trace_dropped", "read_energies_dropped"):
+        if key in result.info:
+            warnings.warn(f"solver {args.solver!r}: {result.info[key]}", HarnessWarning)
     if args.json:
         payload = {"problem": problem.name, "problem_hash": problem.content_hash(), **result.to_dict()}
         print(json.dumps(payload))
