@@ -54,7 +54,7 @@ import weakref
 
 import numpy as np
 
-from solvers._params import ParameterError, check_choice, check_float
+from solvers.params import ParameterError, check_choice, check_float
 from solvers.base import Deadline, Solver, SolverOutput
 from solvers.harness import recompute_tolerance
 from solvers.problem import IsingProblem
