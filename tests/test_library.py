@@ -109,6 +109,20 @@ def test_building_twice_gives_byte_identical_files(tmp_path, tiny_spec, built):
             assert a.read() == b.read(), name
 
 
+def test_an_interrupted_build_resumes_from_the_files_it_wrote(tmp_path, tiny_spec, built, capsys):
+    import shutil
+
+    again = tmp_path / "again"
+    shutil.copytree(built, again)
+    os.remove(again / "manifest.json")  # as if the build had stopped before its manifest
+    os.remove(again / "gaps2d-n10-s0.mqlib")  # and before this instance's last file
+    assert main(["library", "build", tiny_spec, "-o", str(again), "--max-n", "100", "--formats", "orlib,bqm"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("files kept from an earlier build") == 2  # gaps2d-n10-s0 is built again
+    for name in os.listdir(built):
+        assert (again / name).read_bytes() == open(os.path.join(built, name), "rb").read(), name
+
+
 def test_the_files_hold_one_problem_and_its_truth(built):
     from solvers.formats import read_bqm, read_energy_npz, read_mqlib, read_orlib
 

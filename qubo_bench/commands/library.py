@@ -22,6 +22,9 @@ def add_arguments(parser) -> None:
                        help="extra formats besides npz and mqlib, comma-separated: orlib, bqm")
     build.add_argument("--list", action="store_true",
                        help="print the instances and their estimated file sizes, build nothing")
+    build.add_argument("--fresh", action="store_true",
+                       help="rebuild every instance (by default the files an earlier build of the same spec "
+                            "wrote into DIR are kept and only hashed, so an interrupted build resumes)")
     build.add_argument("--quiet", action="store_true", help="no progress lines")
     verify = actions.add_parser("verify", help="check every file of a built library against its manifest")
     verify.add_argument("directory", metavar="DIR")
@@ -72,7 +75,8 @@ def _build(args) -> int:
     if sum(sizes) > free:
         raise InputError(f"{spec.name} needs about {sum(sizes) / 1e9:.1f} GB, only {free / 1e9:.1f} GB free "
                          f"on {parent}; use --max-n")
-    build_library(spec, args.output, max_n=args.max_n, formats=formats, progress=not args.quiet)
+    build_library(spec, args.output, max_n=args.max_n, formats=formats, progress=not args.quiet,
+                  reuse=not args.fresh)
     return 0
 
 

@@ -71,12 +71,30 @@ def _instance_arrays(model, instance, meta: dict, truth_spins) -> dict:
     return arrays
 
 
-def _build_one(spec, inst, directory: str, formats) -> dict:
-    """Generate, assemble and write one instance; its manifest record."""
+def _reusable(directory: str, inst, formats, meta_text: str) -> bool:
+    """Whether every file of ``inst`` exists and its energy file records exactly this instance
+    (name, generator parameters, seed, assembly, library and qubo-bench versions)."""
+    paths = [os.path.join(directory, inst.name + FORMATS[fmt]) for fmt in formats]
+    if not all(os.path.isfile(path) for path in paths):
+        return False
+    try:
+        with np.load(paths[0], allow_pickle=False) as archive:
+            return "meta" in archive.files and str(archive["meta"]) == meta_text
+    except (OSError, ValueError, EOFError):
+        return False
+
+
+def _build_one(spec, inst, directory: str, formats, *, reuse: bool = True) -> tuple:
+    """Generate, assemble and write one instance; (its manifest record, whether its files were reused).
+
+    With ``reuse``, files already written by a build of the same instance (same meta in the energy
+    file) are kept and only hashed: the build is a function of the spec, so an interrupted build
+    resumes where it stopped.
+    """
     from qubo_bench import __version__
     from qubo_bench.campaign.keys import instance_key
     from qubo_bench.campaign.store import encode_spins
-    from qubo_bench.energy_model import assemble_instance
+    from qubo_bench.energy_model import assemble_instance, check_assembly_options
     from qubo_bench.generators import generate
     from qubo_bench.library.best_known import argmin_differs, load_instance_truth, solution_scores
     from qubo_bench.orientation import spins_of_flips
@@ -86,25 +104,35 @@ def _build_one(spec, inst, directory: str, formats) -> dict:
         instance = generate(inst.family, seed=inst.seed, **inst.params)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{spec.path}: {inst.name}: {exc}") from None
-    model = assemble_instance(instance, **spec.assembly)
-    problem = model.problem
-    truth_spins = None
-    if instance.truth_flipped is not None:
-        spins, exact = spins_of_flips(model.patches, instance.truth_flipped)
-        truth_spins = spins if exact else None
+    method, eps_rel, order = check_assembly_options(spec.assembly.get("method", "boundary"),
+                                                    spec.assembly.get("eps", 1e-3), spec.assembly.get("order"))
     meta = {"library": spec.name, "library_version": spec.version, "name": inst.name, "family": inst.family,
             "tier": inst.tier, "seed": inst.seed, "params": instance.meta.get("params", inst.params),
-            "assembly": {"method": model.method, "eps_rel": model.eps_rel, "order": model.order},
+            "assembly": {"method": method, "eps_rel": eps_rel, "order": order},
             "qubo_bench_version": __version__}
-    arrays = _instance_arrays(model, instance, meta, truth_spins)
+    npz_path = os.path.join(directory, inst.name + FORMATS["npz"])
+    reused = reuse and _reusable(directory, inst, formats, json.dumps(meta, sort_keys=True))
+    if reused:
+        with np.load(npz_path, allow_pickle=False) as archive:
+            truth_spins = archive["truth_spins"] if "truth_spins" in archive.files else None
+    else:
+        model = assemble_instance(instance, **spec.assembly)
+        truth_spins = None
+        if instance.truth_flipped is not None:
+            spins, exact = spins_of_flips(model.patches, instance.truth_flipped)
+            truth_spins = spins if exact else None
+        arrays = _instance_arrays(model, instance, meta, truth_spins)
+        for fmt in formats:
+            _write_file(fmt, os.path.join(directory, inst.name + FORMATS[fmt]), model.problem, arrays,
+                        comment=f"{spec.name} {inst.name}")
     files = {}
     for fmt in formats:
         file_name = inst.name + FORMATS[fmt]
         path = os.path.join(directory, file_name)
-        _write_file(fmt, path, problem, arrays, comment=f"{spec.name} {inst.name}")
         files[fmt] = {"file": file_name, "bytes": os.path.getsize(path), "sha256": file_sha256(path)}
     # A campaign over the written file keys the problem read back from it, without its geometry.
-    read_back = load_instance_truth(os.path.join(directory, files["npz"]["file"]))
+    read_back = load_instance_truth(npz_path)
+    problem = read_back.problem
     scale = energy_scale(problem)
     truth_energy = best = None
     record_best = {}
@@ -128,11 +156,11 @@ def _build_one(spec, inst, directory: str, formats) -> dict:
     record.update({key: record_best.get(key) for key in BEST_KNOWN_KEYS})
     record["files"] = files
     record["best_spins"] = encode_spins(truth_spins) if truth_spins is not None else None
-    return record
+    return record, reused
 
 
 def build_library(spec, directory, *, max_n: int | None = None, formats=DEFAULT_FORMATS, progress: bool = True,
-                  stream=None) -> dict:
+                  stream=None, reuse: bool = True) -> dict:
     """Build the instances of ``spec`` with tier ≤ ``max_n`` into ``directory`` and write its manifest.
 
     Parameters
@@ -147,6 +175,9 @@ def build_library(spec, directory, *, max_n: int | None = None, formats=DEFAULT_
         Keys of :data:`FORMATS`; ``npz`` and ``mqlib`` are always included.
     progress : bool
         One line per instance on ``stream`` (stderr): n, seconds, bytes written.
+    reuse : bool
+        Keep the files of instances a previous build of the same spec wrote (their energy file
+        records the same instance), hashing them instead of building them again.
 
     Returns
     -------
@@ -178,12 +209,13 @@ def build_library(spec, directory, *, max_n: int | None = None, formats=DEFAULT_
     began = time.monotonic()
     for k, inst in enumerate(selected, start=1):
         start = time.monotonic()
-        record = _build_one(spec, inst, directory, formats)
+        record, reused = _build_one(spec, inst, directory, formats, reuse=reuse)
         records.append(record)
         if progress:
             size = sum(entry["bytes"] for entry in record["files"].values())
             print(f"[{k}/{len(selected)}] {inst.name}: n = {record['n']}, {time.monotonic() - start:.1f} s, "
-                  f"{size / 1e6:.1f} MB", file=stream, flush=True)
+                  f"{size / 1e6:.1f} MB" + (" (files kept from an earlier build)" if reused else ""),
+                  file=stream, flush=True)
     manifest = {
         "library": spec.name, "library_version": spec.version, "description": spec.description,
         "qubo_bench_version": __version__, "assembly": spec.assembly, "max_n": max_n, "formats": formats,
