@@ -136,8 +136,8 @@ def test_a_bad_reference_csv_is_one_clear_error(tmp_path, text, message):
 
 
 def test_outside_values_travel_through_the_store_to_the_scores_and_the_report_table(tmp_path):
-    from qubo_bench.campaign.reference_values import store_reference_values
-    from qubo_bench.campaign.store import ResultStore
+    from qubo_bench.results.reference_values import store_reference_values
+    from qubo_bench.results.store import ResultStore
     from qubo_bench.report import tables
 
     db = tmp_path / "r.sqlite"
@@ -145,7 +145,9 @@ def test_outside_values_travel_through_the_store_to_the_scores_and_the_report_ta
         store.record_instance({"instance_key": "A", "label": "A", "family": "f1", "n": 4, "energy_scale": 1.0})
         store.record_run(_run("A", "A", "f1", "x", -10.0))
     store_reference_values(db, {"A": {"value": -12.0, "source": "a paper", "proven": True, "file": "refs.csv"}})
-    read = scoring.read_scored(db)
+    from qubo_bench.results.scored import read_scored
+
+    read = read_scored(db)
     assert read.optima["A"].energy == -12.0 and read.optima["A"].proven
     assert read.scored[0]["gap"] == pytest.approx(2 / 12)
     table = tables.reference_sources(read.instances, read.optima)

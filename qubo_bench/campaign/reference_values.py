@@ -16,10 +16,8 @@ sense       optional: ``min`` (default) when ``value`` is qubo-bench's energy E(
 ==========  =========================================================================
 
 Every line needs ``instance`` or ``key``. The values matched to the instances of a campaign are
-stored in their own table ``reference_values`` of the results file (like ``bounds``, through
-their own connection, so the store's schema is untouched); scoring reads them with the runs
-(:func:`attach_reference_values`) and takes the best of them and the store's own energies
-(:func:`qubo_bench.scoring.reference_optima`).
+stored with the runs (:mod:`qubo_bench.results.reference_values`); scoring takes the best of them
+and the store's own energies (:func:`qubo_bench.scoring.reference_optima`).
 """
 
 from __future__ import annotations
@@ -27,20 +25,13 @@ from __future__ import annotations
 import csv
 import math
 import os
-import sqlite3
 
 from qubo_bench.errors import InputError
 
-__all__ = ["read_reference_csv", "match_reference_values", "store_reference_values", "stored_reference_values",
-           "attach_reference_values"]
+__all__ = ["read_reference_csv", "match_reference_values"]
 
 _TRUE = {"yes", "true", "1"}
 _FALSE = {"no", "false", "0", ""}
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS reference_values (
-    instance_key TEXT PRIMARY KEY, value REAL, source TEXT, proven INTEGER, file TEXT
-);
-"""
 
 
 def read_reference_csv(path) -> list:
@@ -121,42 +112,3 @@ def match_reference_values(rows, instances: dict, *, file: str = "") -> dict:
             if old is None or row["value"] < old["value"] or (row["value"] == old["value"] and row["proven"]):
                 matched[key] = {"value": row["value"], "source": row["source"], "proven": row["proven"], "file": file}
     return matched
-
-
-def store_reference_values(db, matched: dict) -> None:
-    """Write (replace) the matched reference values of a campaign into the store's ``reference_values`` table."""
-    conn = sqlite3.connect(os.fspath(db), timeout=30.0, isolation_level=None)
-    try:
-        conn.executescript(_SCHEMA)
-        with conn:
-            conn.execute("BEGIN IMMEDIATE")
-            conn.executemany("INSERT OR REPLACE INTO reference_values (instance_key, value, source, proven, file) "
-                             "VALUES (?, ?, ?, ?, ?)",
-                             [(k, v["value"], v["source"], int(v["proven"]), v["file"]) for k, v in sorted(matched.items())])
-    finally:
-        conn.close()
-
-
-def stored_reference_values(db) -> dict:
-    """``instance_key -> {"value", "source", "proven", "file"}`` as stored; {} without the table. Reads only."""
-    from qubo_bench.campaign.store_schema import read_only_uri
-
-    if not os.path.isfile(os.fspath(db)):
-        return {}
-    conn = sqlite3.connect(read_only_uri(os.fspath(db)), uri=True, timeout=30.0)
-    conn.row_factory = sqlite3.Row
-    try:
-        if conn.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'reference_values'").fetchone() \
-                is None:
-            return {}
-        return {r["instance_key"]: {"value": r["value"], "source": r["source"], "proven": bool(r["proven"]),
-                                    "file": r["file"]} for r in conn.execute("SELECT * FROM reference_values")}
-    finally:
-        conn.close()
-
-
-def attach_reference_values(instances: dict, db) -> dict:
-    """Copies of the instance records with ``reference_value`` (a dict) where the store holds one."""
-    values = stored_reference_values(db)
-    return {key: ({**record, "reference_value": values[key]} if key in values else record)
-            for key, record in instances.items()}

@@ -58,7 +58,7 @@ def _instance_arrays(model, instance, meta: dict, truth_spins) -> dict:
     arrays = {
         "face_patch": model.patches.face_patch,
         "patch_flip": model.patches.patch_flip,
-        "eps": np.float64(model.eps_abs),
+        "eps_abs": np.float64(model.eps_abs),
         "eps_rel": np.float64(model.eps_rel),
         "method": model.method,
         "meta": json.dumps(meta, sort_keys=True),
@@ -84,16 +84,37 @@ def _reusable(directory: str, inst, formats, meta_text: str) -> bool:
         return False
 
 
+def _rename_legacy_keys(path: str) -> bool:
+    """Rewrite a reused energy file whose extras carry old names (``eps`` for ``eps_abs``), the arrays
+    copied bit for bit and kept in their order; True when it was rewritten."""
+    from solvers.formats import read_energy_npz, write_energy_npz
+    from solvers.formats.energy_npz import ENERGY_NPZ_KEYS, LEGACY_KEYS
+
+    with np.load(path, allow_pickle=False) as archive:
+        if not set(archive.files) & set(LEGACY_KEYS):
+            return False
+        extras = {}
+        for key in archive.files:
+            if key not in ENERGY_NPZ_KEYS:
+                value = archive[key]
+                extras[LEGACY_KEYS.get(key, key)] = str(value) if key == "meta" else value
+    tmp = f"{path}.tmp-{os.getpid()}"
+    write_energy_npz(tmp, read_energy_npz(path), **extras)
+    os.replace(tmp, path)
+    return True
+
+
 def _build_one(spec, inst, directory: str, formats, *, reuse: bool = True) -> tuple:
     """Generate, assemble and write one instance; (its manifest record, whether its files were reused).
 
     With ``reuse``, files already written by a build of the same instance (same meta in the energy
     file) are kept and only hashed: the build is a function of the spec, so an interrupted build
-    resumes where it stopped.
+    resumes where it stopped. (An energy file from before the ``eps`` → ``eps_abs`` rename gets its
+    key renamed, the arrays copied unchanged.)
     """
     from qubo_bench import __version__
     from qubo_bench.campaign.keys import instance_key
-    from qubo_bench.campaign.store import encode_spins
+    from qubo_bench.results.store import encode_spins
     from qubo_bench.energy_model import assemble_instance, check_assembly_options
     from qubo_bench.generators import generate
     from qubo_bench.library.best_known import argmin_differs, load_instance_truth, solution_scores
@@ -113,6 +134,7 @@ def _build_one(spec, inst, directory: str, formats, *, reuse: bool = True) -> tu
     npz_path = os.path.join(directory, inst.name + FORMATS["npz"])
     reused = reuse and _reusable(directory, inst, formats, json.dumps(meta, sort_keys=True))
     if reused:
+        _rename_legacy_keys(npz_path)
         with np.load(npz_path, allow_pickle=False) as archive:
             truth_spins = archive["truth_spins"] if "truth_spins" in archive.files else None
     else:

@@ -9,7 +9,7 @@ recomputed energy is lower by more than the tolerance (``scoring.metrics.referen
 and never when the best-known is proven or certified optimal (a lower energy there means the
 store or the proof is wrong: it is reported, not taken). Certified lower bounds stored with the
 runs raise the manifest's bound (never lower it). The store is read through
-:func:`qubo_bench.scoring.read_scored`, read-only.
+:func:`qubo_bench.results.scored.read_scored`, read-only.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def _candidates(runs, keys) -> list:
 
 
 def _update_record(record: dict, runs: list, bound_rows: list, truth, store_name: str, summary: UpdateSummary) -> None:
-    from qubo_bench.campaign.store import decode_spins, encode_spins
+    from qubo_bench.results.store import decode_spins, encode_spins
     from qubo_bench.library.best_known import argmin_differs, optimality_of, solution_scores
     from qubo_bench.scoring.certificates import certified_gap
     from qubo_bench.scoring.metrics import reference_tolerance
@@ -137,7 +137,7 @@ def update_library(directory, db) -> UpdateSummary:
     """
     from qubo_bench.library.best_known import load_instance_truth
     from qubo_bench.library.manifest import file_sha256, read_manifest, write_manifest
-    from qubo_bench.scoring import read_scored
+    from qubo_bench.results.scored import read_scored
 
     directory = os.fspath(directory)
     manifest = read_manifest(directory)

@@ -14,6 +14,7 @@ import os
 import sys
 
 from qubo_bench import scoring
+from qubo_bench.results.scored import read_scored
 from qubo_bench.errors import InputError
 from qubo_bench.values import csv_cell, json_safe
 
@@ -40,7 +41,7 @@ def export_rows(db_path, *, references=None) -> list:
     references : collection of str, optional
         Solvers whose best energies define the reference optimum (all when None).
     """
-    read = scoring.read_scored(db_path, references=references)
+    read = read_scored(db_path, references=references)
     scored, optima = read.scored, read.optima
     rows = []
     for run in scored:
@@ -54,7 +55,7 @@ def export_rows(db_path, *, references=None) -> list:
 
 def field_rows(db_path, *, references=None) -> list:
     """The field's metrics of the store at ``db_path`` (:data:`scoring.FIELD_METRIC_COLUMNS`)."""
-    read = scoring.read_scored(db_path, references=references)
+    read = read_scored(db_path, references=references)
     pairs = scoring.solver_instance_table(read.scored, n_boot=1)
     return scoring.field_metrics_table(pairs, read.optima, read.instances)
 
