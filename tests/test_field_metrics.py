@@ -169,3 +169,25 @@ def test_a_campaign_names_its_reference_csv_relative_to_itself(tmp_path):
     campaign.write_text('[campaign]\nreference_values = "missing.csv"\n' + body)
     with pytest.raises(InputError, match="no such reference-values file"):
         load_campaign(str(campaign))
+
+
+def test_export_writes_the_field_metrics_table(tmp_path, capsys):
+    import csv
+    import io
+
+    from qubo_bench.cli import main
+    from qubo_bench.results.store import ResultStore
+
+    db = tmp_path / "r.sqlite"
+    with ResultStore(db) as store:
+        for key in ("A", "B", "C"):
+            store.record_instance({k: v for k, v in INSTANCES[key].items() if k != "reference_value"})
+        for run in RUNS:
+            store.record_run(run)
+    assert main(["export", "--db", str(db), "--table", "field"]) == 0
+    rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
+    assert list(rows[0]) == list(scoring.FIELD_METRIC_COLUMNS)
+    by = {(r["family"], r["solver"]): r for r in rows}
+    # without the outside value of A, x and y tie there: mean rank as hand-computed above
+    assert float(by["all", "x"]["mean_rank"]) == pytest.approx(1.5)
+    assert float(by["all", "z"]["first_equal"]) == 0.0

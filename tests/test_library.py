@@ -257,3 +257,14 @@ def test_update_refuses_a_library_whose_energy_file_changed(tmp_path, built, cap
     npz.write_bytes(bytes(data))
     assert main(["library", "update", str(library), "--db", db]) == 2
     assert "library verify" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["library"], "needs an action"),
+    (["library", "verify", "/nonexistent/dir"], "no such library directory"),
+    (["library", "build", "/nonexistent/spec.toml", "-o", "/tmp/x"], "no such library spec"),
+])
+def test_library_command_errors_are_one_line(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
