@@ -121,6 +121,11 @@ def _build_one(spec, inst, directory: str, formats, *, reuse: bool = True) -> tu
     from qubo_bench.orientation import spins_of_flips
     from qubo_bench.scoring import energy_scale
 
+    from solvers.memory import require_memory
+
+    # The peak of one instance: Q and Λ of the assembly, then the QUBO text writers' W, its upper
+    # triangle and their index arrays, about 8 dense n × n float64 arrays (6.3 GB measured at n = 10^4).
+    require_memory(8 * 8.0 * inst.tier**2, f"building {inst.name} (n ≈ {inst.tier}, dense)")
     try:
         instance = generate(inst.family, seed=inst.seed, **inst.params)
     except (TypeError, ValueError) as exc:
