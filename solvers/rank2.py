@@ -29,7 +29,7 @@ import itertools
 
 import numpy as np
 
-from solvers._params import check_bool, check_float, check_int
+from solvers.params import check_bool, check_float, check_int
 from solvers._rank2_kernel import best_cut, coordinate_sweeps, one_flip_descent
 from solvers.base import Deadline, Solver, SolverOutput
 from solvers.bounds import homogenized_matrix
