@@ -77,14 +77,15 @@ def test_export_2d_svg_with_truth(tmp_path, capsys):
 def test_export_db_calls_the_campaign_exporter(tmp_path, capsys, monkeypatch):
     calls = []
     fake = types.ModuleType("qubo_bench.results.export")
-    fake.export_results = lambda db_path, fmt, out_path, table="runs": calls.append((db_path, fmt, out_path))
+    fake.export_results = lambda db_path, fmt, out_path, table: calls.append((db_path, fmt, out_path, table))
     monkeypatch.setitem(sys.modules, "qubo_bench.results.export", fake)
     db = tmp_path / "results.db"
     db.write_bytes(b"")
     assert run_cli(capsys, "export", "--db", db)[0] == 0
     assert run_cli(capsys, "export", "--db", db, "--format", "json", "-o", tmp_path / "r.txt")[0] == 0
     assert run_cli(capsys, "export", "--db", db, "-o", tmp_path / "r.json")[0] == 0
-    assert calls == [(str(db), "csv", None), (str(db), "json", str(tmp_path / "r.txt")), (str(db), "json", str(tmp_path / "r.json"))]
+    assert calls == [(str(db), "csv", None, "runs"), (str(db), "json", str(tmp_path / "r.txt"), "runs"),
+                     (str(db), "json", str(tmp_path / "r.json"), "runs")]
 
 
 BAD_FILES = {

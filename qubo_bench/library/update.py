@@ -9,7 +9,7 @@ recomputed energy is lower by more than the tolerance (``scoring.metrics.referen
 and never when the best-known is proven or certified optimal (a lower energy there means the
 store or the proof is wrong: it is reported, not taken). Certified lower bounds stored with the
 runs raise the manifest's bound (never lower it). The store is read through
-:func:`qubo_bench.scoring.read_scored`, read-only.
+:func:`qubo_bench.results.scored.read_scored`, read-only.
 """
 
 from __future__ import annotations
