@@ -16,7 +16,7 @@ from qubo_bench.errors import InputError
 from qubo_bench.instance import Instance
 
 __all__ = ["DEGENERATE_TOLERANCE", "face_normals", "unit_normals", "face_measures", "face_centroids",
-           "bounding_box_diagonal", "degenerate_face_mask", "weld_vertices"]
+           "bounding_box_diagonal", "degenerate_face_mask", "coincident_vertices", "count_coincident", "weld_vertices"]
 
 # Faces with area (3D) or length (2D) below this, relative to the bounding-box diagonal (squared
 # for area), count as degenerate.
@@ -88,6 +88,25 @@ def degenerate_face_mask(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return repeated | tiny
 
 
+def coincident_vertices(vertices: np.ndarray) -> np.ndarray:
+    """(V,) int64: for each vertex, the lowest index of a vertex at exactly the same position
+    (linear time, by hashing; -0.0 equals 0.0).
+
+    Parameters
+    ----------
+    vertices : (V, d) float64
+    """
+    from qubo_bench._mesh_kernels import coincident_representatives
+
+    positions = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0  # -0.0 + 0.0 is 0.0
+    return coincident_representatives(positions.view(np.int64).reshape(positions.shape))
+
+
+def count_coincident(vertices: np.ndarray) -> int:
+    """Number of vertices whose position repeats an earlier vertex's exactly."""
+    return int(np.count_nonzero(coincident_vertices(vertices) != np.arange(len(vertices))))
+
+
 def weld_vertices(instance: Instance, tolerance: float) -> Instance:
     """Merge vertices closer than ``tolerance`` times the bounding-box diagonal.
 
@@ -102,18 +121,14 @@ def weld_vertices(instance: Instance, tolerance: float) -> Instance:
     radius = tolerance * bounding_box_diagonal(vertices)
     if radius > 0:
         pairs = cKDTree(vertices).query_pairs(radius, output_type="ndarray")  # (P, 2)
+        graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+        _, cluster = connected_components(graph, directed=False)
+        representative = np.full(cluster.max() + 1, n, np.int64)
+        np.minimum.at(representative, cluster, np.arange(n))
+        merged = representative[cluster]  # (V,) index of the kept vertex
     else:
-        _, inverse = np.unique(vertices, axis=0, return_inverse=True)
-        inverse = inverse.ravel()
-        order = np.argsort(inverse, kind="stable")
-        same = inverse[order][1:] == inverse[order][:-1]
-        pairs = np.stack([order[:-1][same], order[1:][same]], axis=1)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, cluster = connected_components(graph, directed=False)
-    representative = np.full(cluster.max() + 1, n, np.int64)
-    np.minimum.at(representative, cluster, np.arange(n))
-    merged = representative[cluster]  # (V,) index of the kept vertex
-    used = np.unique(merged[instance.faces])
+        merged = coincident_vertices(vertices)
+    used = np.flatnonzero(np.bincount(merged[instance.faces].ravel(), minlength=n))
     new_index = np.full(n, -1, np.int64)
     new_index[used] = np.arange(len(used))
     meta = dict(instance.meta, weld=tolerance)

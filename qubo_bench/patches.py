@@ -4,8 +4,9 @@
 contradiction (a Möbius strip, a Klein bottle) cuts the patch along that edge; edges with three or
 more faces split patches. 2D: segments join across vertices of degree 2; junctions split them.
 
-Everything is vectorised with numpy and scipy; only the faces of non-orientable components go through
-a Python BFS, which is what makes the cut well defined.
+Linear time: edges are grouped and faces oriented by the numba kernels of
+:mod:`qubo_bench._mesh_kernels` (bucket sort by vertex, union-find with parity); only the faces of
+non-orientable components go through a Python BFS, which is what makes the cut well defined.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from qubo_bench._mesh_kernels import boundary_half_edge_mask, edge_groups, orient_union_find
 from qubo_bench.instance import Instance
 
 __all__ = ["Patches", "extract_patches", "manifold_adjacency"]
@@ -119,12 +121,18 @@ def _half_edges(faces: np.ndarray) -> np.ndarray:
 
 
 def _undirected_edge_ids(half_edges: np.ndarray, n_vertices: int):
-    """Number the undirected edges. Returns (edge id per half-edge (3F,), edge count (E,))."""
-    lo = half_edges.min(axis=1)
-    hi = half_edges.max(axis=1)
-    keys = lo * np.int64(n_vertices) + hi
-    _, edge_id, counts = np.unique(keys, return_inverse=True, return_counts=True)
-    return edge_id.ravel(), counts
+    """Number the undirected edges (in sorted (min, max) vertex order).
+
+    Returns
+    -------
+    edge_id : (H,) int64
+    edge_count : (E,) int64
+    order : (H,) int64
+        Half-edges grouped by edge, stable within each.
+    edge_start : (E + 1,) int64
+    """
+    order, edge_start, edge_id = edge_groups(np.ascontiguousarray(half_edges, dtype=np.int64), int(n_vertices))
+    return edge_id, np.diff(edge_start), order, edge_start
 
 
 def manifold_adjacency(faces: np.ndarray, n_vertices: int):
@@ -145,9 +153,8 @@ def manifold_adjacency(faces: np.ndarray, n_vertices: int):
         Number of faces on each undirected edge.
     """
     half_edges = _half_edges(faces)  # (3F, 2)
-    edge_id, edge_count = _undirected_edge_ids(half_edges, n_vertices)
-    order = np.argsort(edge_id, kind="stable")
-    starts = np.searchsorted(edge_id[order], np.nonzero(edge_count == 2)[0])
+    _, edge_count, order, edge_start = _undirected_edge_ids(half_edges, n_vertices)
+    starts = edge_start[:-1][edge_count == 2]
     h1, h2 = order[starts], order[starts + 1]
     f1, f2 = h1 // 3, h2 // 3
     same_direction = half_edges[h1, 0] == half_edges[h2, 0]  # consistent faces run opposite
@@ -188,21 +195,11 @@ def _boundary_loops(oriented: np.ndarray, face_patch: np.ndarray, n_patches: int
     loops : list (n_patches) of list of (L,) int64
     """
     half_edges = _half_edges(oriented)  # (3F, 2)
-    edge_id, edge_count = _undirected_edge_ids(half_edges, n_vertices)
+    _, _, order, edge_start = _undirected_edge_ids(half_edges, n_vertices)
     patch = np.repeat(face_patch, 3)
-    direction = (half_edges[:, 0] > half_edges[:, 1]).astype(np.int64)
-    # Key of (patch, undirected edge, direction); the reverse of key k is k ^ 1.
-    keys = (patch * np.int64(len(edge_count)) + edge_id) * 2 + direction
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
-    unique_keys, group_start, group_size = np.unique(sorted_keys, return_index=True, return_counts=True)
-    rank = np.arange(len(keys)) - np.repeat(group_start, group_size)
-    where_reverse = np.searchsorted(unique_keys, unique_keys ^ 1)
-    where_reverse = np.minimum(where_reverse, len(unique_keys) - 1)
-    reverse_size = np.where(unique_keys[where_reverse] == (unique_keys ^ 1), group_size[where_reverse], 0)
-    # Each copy of a directed edge cancels one copy of its reverse; the surplus is boundary.
-    is_boundary = rank >= np.repeat(reverse_size, group_size)
-    chosen = np.sort(order[is_boundary])
+    forward = half_edges[:, 0] > half_edges[:, 1]
+    # Each copy of a directed edge cancels one copy of its reverse in the same patch; the surplus is boundary.
+    chosen = np.nonzero(boundary_half_edge_mask(order, edge_start, patch, forward))[0]
     edges = half_edges[chosen]  # (m, 2)
     edge_patch = patch[chosen]
     return _trace_loops(edges, edge_patch, n_patches)
@@ -310,28 +307,19 @@ def _orient(n_faces: int, f1: np.ndarray, f2: np.ndarray, needs_flip: np.ndarray
     n_cuts : int
         Adjacencies left inconsistent because their component is not orientable.
     """
-    graph = coo_matrix((np.ones(len(f1)), (f1, f2)), shape=(n_faces, n_faces))
-    _, component = connected_components(graph, directed=False)
-    # Double cover: node f is "f as given", node f + F is "f reversed". A component is orientable
-    # exactly when the two copies of its faces fall into different components of the cover.
-    cover_rows = np.concatenate([f1, f1 + n_faces])
-    cover_cols = np.concatenate([np.where(needs_flip, f2 + n_faces, f2), np.where(needs_flip, f2, f2 + n_faces)])
-    cover = coo_matrix((np.ones(len(cover_rows)), (cover_rows, cover_cols)), shape=(2 * n_faces, 2 * n_faces))
-    _, cover_component = connected_components(cover, directed=False)
-    as_given, reversed_ = cover_component[:n_faces], cover_component[n_faces:]
-    flip = as_given > reversed_
+    face_patch, flip, non_orientable = orient_union_find(
+        int(n_faces), np.ascontiguousarray(f1, np.int64), np.ascontiguousarray(f2, np.int64),
+        np.ascontiguousarray(needs_flip, np.bool_))
     n_cuts = 0
-    non_orientable = as_given == reversed_
     if np.any(non_orientable):
         flip[non_orientable], n_cuts = _bfs_orient(np.nonzero(non_orientable)[0], f1, f2, needs_flip)
-    # Number patches by their lowest face; keep the orientation that reverses fewer faces.
-    _, first_face, face_patch = np.unique(component, return_index=True, return_inverse=True)
-    rank = np.argsort(np.argsort(first_face))
-    face_patch = rank[face_patch.ravel()].astype(np.int64)
-    n_patches = len(first_face)
+    # Patches are numbered by their lowest face; keep the orientation that reverses fewer faces.
+    n_patches = int(face_patch.max()) + 1 if n_faces else 0
+    first_face = np.full(n_patches, n_faces, np.int64)
+    np.minimum.at(first_face, face_patch, np.arange(n_faces))
     n_flipped = np.bincount(face_patch, weights=flip, minlength=n_patches)
     size = np.bincount(face_patch, minlength=n_patches)
-    first_flipped = flip[np.sort(first_face)]
+    first_flipped = flip[first_face]
     invert = (2 * n_flipped > size) | ((2 * n_flipped == size) & first_flipped)
     return face_patch, flip ^ invert[face_patch], n_cuts
 

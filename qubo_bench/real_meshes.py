@@ -47,6 +47,7 @@ _CATALOG = [
     ("pyvista", "examples/sphere.ply", True),
     ("pymeshlab", "tests/sample_meshes/airplane.obj", True),
     ("pymeshlab", "tests/sample_meshes/bone.ply", True),
+    ("pymeshlab", "tests/sample_meshes/bunny.obj", True),
     ("pymeshlab", "tests/sample_meshes/cow.obj", True),
     ("pymeshlab", "tests/sample_meshes/cube.obj", True),
     ("pymeshlab", "tests/sample_meshes/bunny10k_textured.obj", False),

@@ -42,6 +42,11 @@ not from the side, so every vote is scaled by clip((T_NONE − T)/(T_NONE − T_
 below T_FULL = 0.6 and nothing above T_NONE = 0.9. Measured T: closed meshes with gaps 0.33–0.47
 at K = 50 and 0.64–0.68 at K = 1000; the open3d sheet 0.75–0.85, bowl and tube 0.54–0.74.
 
+**No coin-toss global sign.** When the weighted votes are too weak to say anything (mean weight
+below :data:`NEGLIGIBLE_FIELD`, :func:`field_weight`; e.g. a transparent mesh whose gate is ≈ 0),
+the sign their tiny field would set is a coin toss, so the orienter chooses it by the winding
+number instead, as for the plain Dirichlet energy.
+
 The field acts only through what is seen from outside: a patch is pushed towards the side from
 which more of its rays escape. Overlapping parts (w = 2 where a hand-made model's pieces
 interpenetrate) see no outside from their buried parts and are not pushed either way, which is the
@@ -70,8 +75,21 @@ from solvers.problem import IsingProblem
 __all__ = [
     "vote_significance", "VOTE_Z_MIN", "VOTE_Z_FULL", "transparency", "transparency_gate", "T_FULL", "T_NONE",
     "DEFAULT_LAMBDA", "DEFAULT_MU", "DEFAULT_PRIOR_POINTS", "coupling_mass", "visibility_field",
-    "sign_aware_problem", "winding_moments", "winding_prior_problem",
+    "sign_aware_problem", "winding_moments", "winding_prior_problem", "field_weight", "NEGLIGIBLE_FIELD",
 ]
+
+#: Votes whose weight (:func:`field_weight`) is below this do not choose the global sign (it would be
+#: a coin toss); the winding number does.
+NEGLIGIBLE_FIELD = 0.01
+
+
+def field_weight(Q, votes) -> float:
+    """Σ_i r̃_i |v_i| / Σ_i r̃_i: the mean strength of the (weighted) votes, in [0, 1], each patch
+    counted by the coupling mass r̃ the visibility field scales it with."""
+    r = np.abs(visibility_field(Q, np.ones(len(np.asarray(votes)))))
+    total = float(r.sum())
+    return float(np.sum(r * np.abs(np.asarray(votes, dtype=np.float64))) / total) if total > 0 else 0.0
+
 
 DEFAULT_LAMBDA = 16.0
 DEFAULT_MU = 1.0

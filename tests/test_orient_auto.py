@@ -130,10 +130,12 @@ def test_memory_is_checked_before_the_energy_is_assembled(monkeypatch):
 
 
 def test_many_patches_stay_within_bounded_arrays(monkeypatch):
-    """Past MAX_ENERGY_PATCHES auto never builds an n × n matrix and casts at most the ray budget."""
+    """Where the energy does not fit in memory, auto never builds an n × n matrix and casts at most
+    the ray budget."""
     import qubo_bench.energy_model
+    import solvers.memory
 
-    monkeypatch.setattr(energy_module, "MAX_ENERGY_PATCHES", 500)
+    monkeypatch.setattr(solvers.memory, "available_bytes", lambda: energy_module.energy_bytes(500))
     monkeypatch.setattr(qubo_bench.energy_model, "assemble_instance",
                         lambda *a, **k: (_ for _ in ()).throw(AssertionError("dense assembly")))
     instance = soup(2000)
@@ -145,7 +147,9 @@ def test_many_patches_stay_within_bounded_arrays(monkeypatch):
     # the default budget and batch bound the ray arrays for 10^4 patches
     assert 2 * 10_000 * ray_visibility.rays_per_patch_within(10_000, 64, ray_visibility.RAY_BUDGET) \
         * ray_visibility.RAY_BYTES < 2 ** 30
-    assert energy_module.energy_bytes(energy_module.MAX_ENERGY_PATCHES) < 2 ** 30
+    # the real need: neal's 96 bytes per entry up to its size, rank2's 32 above (10^4 patches: 3.2 GB)
+    assert energy_module.energy_bytes(2048) == 96 * 2048 ** 2
+    assert energy_module.energy_bytes(10_000) == 32 * 10_000 ** 2
 
 
 def test_connecting_coincident_vertices_joins_cracks():

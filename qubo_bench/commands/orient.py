@@ -148,7 +148,9 @@ def run(args) -> int:
     work, kept = _welded_for_orienting(instance, weld)
     read_time = time.perf_counter() - start
     if weld is None and instance.dim == 3:
-        duplicates = len(instance.vertices) - len(np.unique(instance.vertices, axis=0))
+        from qubo_bench.mesh_measures import count_coincident
+
+        duplicates = count_coincident(instance.vertices)
         if duplicates and args.baseline is None and args.connect:
             say(f"note: {duplicates} vertices repeat others' positions exactly; patches are joined across them "
                 "for solving (--no-connect keeps them apart)")

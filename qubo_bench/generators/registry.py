@@ -97,8 +97,8 @@ def _as_bool(value) -> bool:
 FAMILIES = {
     family.name: family
     for family in (
-        Family("gaps3d", gaps3d, 3, ("faces", "patches"), ("gap", "flip_prob")),
-        Family("cracks3d", cracks3d, 3, ("faces", "patches"), ("flip_prob",)),
+        Family("gaps3d", gaps3d, 3, ("faces", "patches", "subdivide"), ("gap", "flip_prob")),
+        Family("cracks3d", cracks3d, 3, ("faces", "patches", "subdivide"), ("flip_prob",)),
         Family(
             "attachments3d",
             attachments3d,

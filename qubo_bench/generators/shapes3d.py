@@ -10,7 +10,7 @@ import numpy as np
 
 from qubo_bench.errors import InputError
 
-__all__ = ["SHAPES", "base_shape", "open_tube", "grid_box", "box_sheets", "Lattice", "signed_volume"]
+__all__ = ["SHAPES", "base_shape", "subdivided", "open_tube", "grid_box", "box_sheets", "Lattice", "signed_volume"]
 
 SHAPES = ("sphere", "torus", "capsule", "box", "union", "mesh")
 
@@ -132,13 +132,35 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 _BUILDERS = {"sphere": sphere, "torus": torus, "capsule": capsule, "box": box, "union": union}
 
 
-def base_shape(shape: str, faces: int, mesh: str | None = None):
+def subdivided(vertices: np.ndarray, faces: np.ndarray, levels: int):
+    """Midpoint subdivision, ``levels`` times: every triangle into four (4^levels × the faces), the
+    surface unchanged (new vertices on the edges), orientation kept.
+
+    Returns
+    -------
+    vertices : (V', 3) float64
+    faces : (4^levels F, 3) int64
+    """
+    from trimesh.remesh import subdivide
+
+    for _ in range(int(levels)):
+        vertices, faces = subdivide(vertices, faces)
+    return np.asarray(vertices, np.float64), np.asarray(faces, np.int64)
+
+
+def base_shape(shape: str, faces: int, mesh: str | None = None, subdivide: int = 0):
     """Vertices (V, 3) and outward triangles (F, 3) of a closed base shape.
 
-    ``mesh`` (a path) selects the user's mesh and overrides ``shape``.
+    ``mesh`` (a path) selects the user's mesh and overrides ``shape``; ``subdivide`` splits every
+    triangle of the user's mesh into 4^subdivide (:func:`subdivided`), to reach 10⁵–10⁶ faces from a
+    real mesh.
     """
+    if int(subdivide) < 0:
+        raise InputError(f"subdivide must be >= 0, got {subdivide}")
     if mesh:
-        return user_mesh(mesh)
+        return subdivided(*user_mesh(mesh), subdivide)
+    if subdivide:
+        raise InputError("subdivide applies to a user mesh (mesh=...)")
     if shape == "mesh":
         raise InputError("shape 'mesh' needs --mesh IN")
     if shape not in _BUILDERS:

@@ -26,14 +26,16 @@ def gaps3d(
     gap: int = 1,
     flip_prob: float = 0.5,
     mesh: str | None = None,
+    subdivide: int = 0,
 ):
     """A closed shape cut into regions, with rings of faces deleted along every region border
     so that the patch boundaries lie apart (gaps); random patches flipped.
 
-    Size knobs: ``faces`` (resolution of the shape), ``patches``. Difficulty: ``gap``, ``flip_prob``.
+    Size knobs: ``faces`` (resolution of the shape), ``patches``, ``subdivide`` (a user mesh's
+    triangles split into 4^subdivide). Difficulty: ``gap``, ``flip_prob``.
     """
     check_params(patches=patches, gap=gap, flip_prob=flip_prob, faces=faces)
-    vertices, triangles = base_shape(shape, faces, mesh)
+    vertices, triangles = base_shape(shape, faces, mesh, subdivide)
     vertices, triangles = cut_with_gaps(vertices, triangles, patches, gap, rng)
     return finish([Part("body", vertices, triangles, closed=False)], rng, flip_prob)
 
@@ -46,15 +48,16 @@ def cracks3d(
     patches: int = 8,
     flip_prob: float = 0.5,
     mesh: str | None = None,
+    subdivide: int = 0,
 ):
     """A closed shape cut into regions that share no vertex index, so that their boundaries
     coincide geometrically (cracks); random patches flipped.
 
-    Size knobs: ``faces``, ``patches``. Difficulty: ``flip_prob`` (cracks are the easy case for
-    the energy: coincident boundaries must cancel).
+    Size knobs: ``faces``, ``patches``, ``subdivide`` (as for gaps3d). Difficulty: ``flip_prob``
+    (cracks are the easy case for the energy: coincident boundaries must cancel).
     """
     check_params(patches=patches, flip_prob=flip_prob, faces=faces)
-    vertices, triangles = base_shape(shape, faces, mesh)
+    vertices, triangles = base_shape(shape, faces, mesh, subdivide)
     region = cut_into_regions(vertices, triangles, patches, rng)
     triangles, original = split_vertices_by_region(triangles, region)
     return finish([Part("body", vertices[original], triangles, closed=False)], rng, flip_prob)

@@ -44,12 +44,19 @@ def load_runs(db_path) -> list:
         params = meta.get("params", {})
         score = up_to_flip if family == "open3d" else accuracy
         rows.append({
-            "family": family, "case": params.get("mesh") or params.get("shape") or "", "K": params.get("patches"),
+            "family": family, "case": _case_name(params), "K": params.get("patches"),
             "seed": meta.get("seed"), "orienter": solver, "status": status,
             "score": math.nan if score is None else float(score),
             "wall_time": math.nan if wall_time is None else float(wall_time), "n": n,
         })
     return rows
+
+
+def _case_name(params: dict) -> str:
+    """The base mesh or shape, with the subdivision's face factor (``pymeshlab/bunny ×16``)."""
+    name = params.get("mesh") or params.get("shape") or ""
+    levels = int(params.get("subdivide") or 0)
+    return f"{name} ×{4 ** levels}" if levels else name
 
 
 def case_table(rows) -> tuple[list, list]:

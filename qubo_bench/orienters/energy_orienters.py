@@ -14,7 +14,8 @@ from qubo_bench.errors import InputError
 from qubo_bench.orienters.base import Orienter
 from qubo_bench.orienters.ray_visibility import RAY_BUDGET
 from qubo_bench.sign_aware import (
-    DEFAULT_LAMBDA, DEFAULT_MU, DEFAULT_PRIOR_POINTS, transparency, transparency_gate, vote_significance,
+    DEFAULT_LAMBDA, DEFAULT_MU, DEFAULT_PRIOR_POINTS, NEGLIGIBLE_FIELD, field_weight, transparency, transparency_gate,
+    vote_significance,
 )
 
 __all__ = ["orient_by_energy", "connect_coincident", "energy_bytes", "MAX_ENERGY_PATCHES", "DirichletOrienter",
@@ -27,19 +28,25 @@ VOTE_WEIGHTINGS = ("none", "significance", "confidence")
 #: Boundary quadrature order of the ``auto`` orienter.
 AUTO_ORDER = 4
 
-#: Above this many patches ``solver="auto"`` does not assemble the energy (dense n × n matrices,
-#: about :data:`DENSE_BYTES_PER_ENTRY` bytes per entry at the solver's peak: 0.4 GB at 2048); the
-#: patches are then turned by their ray votes alone, and the summary says so.
-MAX_ENERGY_PATCHES = 2048
-#: Peak bytes per Q entry over assembly and solving: Q and Λ, the problem's copy, the sign-aware
-#: copy and the annealer's model. Measured: 1.0 GB peak RSS at n = 3000 (airplane, cracks kept
-#: apart), 0.27 GB of it the process itself, i.e. 83 bytes per entry.
+#: ``solver="auto"`` assembles the energy whenever it fits in the available memory
+#: (:func:`energy_bytes`), and never above this many patches (dense Q alone: 8n² = 20 GB at 50 000);
+#: otherwise the patches are turned by their ray votes alone, and the summary says so.
+MAX_ENERGY_PATCHES = 50_000
+#: Peak bytes per Q entry over assembly and solving with neal (n ≤ NEAL_MAX_N): Q and Λ, the problem's
+#: copy, the sign-aware copy and the annealer's model. Measured: 1.0 GB peak RSS at n = 3000 (airplane,
+#: cracks kept apart), 0.27 GB of it the process itself, i.e. 83 bytes per entry.
 DENSE_BYTES_PER_ENTRY = 96
+#: The same with rank2 (n > NEAL_MAX_N): Q, |Q| for the coupling masses, rank2's homogenised copy,
+#: Λ is sparse; 8 bytes of slack.
+RANK2_BYTES_PER_ENTRY = 32
 
 
 def energy_bytes(n_patches: int) -> int:
-    """Peak bytes of assembling and solving the energy of ``n_patches`` patches (dense)."""
-    return DENSE_BYTES_PER_ENTRY * int(n_patches) ** 2
+    """Peak bytes of assembling and solving the energy of ``n_patches`` patches (dense Q, sparse Λ)."""
+    from qubo_bench.orienters.solve_plan import NEAL_MAX_N
+
+    n = int(n_patches)
+    return (DENSE_BYTES_PER_ENTRY if n <= NEAL_MAX_N else RANK2_BYTES_PER_ENTRY) * n ** 2
 
 
 def connect_coincident(instance):
@@ -158,23 +165,25 @@ def orient_by_energy(
         info.update(n_rays=ray_info["n_rays"], rays_per_patch=ray_info["rays_per_patch"], ray_engine=ray_info["engine"])
         front, back, both = ray_info["front_escapes"], ray_info["back_escapes"], ray_info["both_escapes"]
         info["transparency"] = transparency(front, back, both)
+        significance = np.ones(n)
         if weighted and vote_weighting in ("significance", "confidence"):
-            votes = votes * vote_significance(front - both, back - both)
-        if weighted and vote_weighting == "confidence":
-            info["vote_gate"] = transparency_gate(info["transparency"])
-            votes = votes * info["vote_gate"]
+            significance = vote_significance(front - both, back - both)
         lap("rays")
-        return votes
+        return votes, significance
 
-    if solver == "auto" and n > MAX_ENERGY_PATCHES:
-        # Dense n × n matrices past this size: the ray votes orient each patch alone.
-        votes = votes_of(rays_per_patch, weighted=False)
+    from solvers.memory import available_bytes
+
+    if solver == "auto" and (n > MAX_ENERGY_PATCHES or energy_bytes(n) > 0.9 * available_bytes()):
+        # The dense n × n energy does not fit: the ray votes orient each patch alone.
+        votes, _ = votes_of(rays_per_patch, weighted=False)
         spins = np.where(votes < 0, -1, 1).astype(np.int8)
         flipped = face_flips(patches, spins)
         lap("sign")
         info.update(energy=None, proven_optimal=False, status="ok", solver="none",
-                    solver_reason=(f"{n} > {MAX_ENERGY_PATCHES} patches: the energy would need "
-                                   f"{format_bytes(energy_bytes(n))}; each patch turned by its ray vote"),
+                    solver_reason=(f"{n} patches: the energy would need {format_bytes(energy_bytes(n))} "
+                                   f"(dense Q: {format_bytes(8 * n * n)}), more than the memory available "
+                                   f"({format_bytes(available_bytes())}) or above {MAX_ENERGY_PATCHES} patches; "
+                                   "each patch turned by its ray vote"),
                     quality="no energy minimized", global_sign="ray votes, per patch", stage_times=stages)
         return flipped, info
     plan = plan_solver(n, solver, solver_params, time_limit)
@@ -186,8 +195,13 @@ def orient_by_energy(
     model = assemble_instance(work, patches=patches, **kwargs)
     problem = model.problem
     lap("assemble")
+    gated = energy == "dirichlet+rays" and vote_weighting == "confidence"
     if energy == "dirichlet+rays":
-        problem = sign_aware_problem(problem, votes_of(rays_per_patch), lam)
+        raw_votes, significance = votes_of(rays_per_patch)
+        if gated:
+            info["vote_gate"] = transparency_gate(info["transparency"])
+        votes = raw_votes * significance * info.get("vote_gate", 1.0)
+        problem = sign_aware_problem(problem, votes, lam)
     elif energy == "dirichlet+winding":
         note(f"sampling winding numbers of {n} patches at {n_points} points")
         M, m = winding_moments(work.vertices, patches.oriented_faces, patches.face_patch, n,
@@ -198,10 +212,11 @@ def orient_by_energy(
     outcome = solve(problem, plan, seed=seed, sandbox=sandbox)
     lap("solve")
     spins = outcome.spins
-    if energy == "dirichlet" or not problem.has_linear:
+    weak_votes = energy == "dirichlet+rays" and field_weight(model.problem.Q, votes) < NEGLIGIBLE_FIELD
+    if energy == "dirichlet" or not problem.has_linear or weak_votes:
         # E(s) = E(−s): choose the sign whose winding number is about 1 inside (MATH.md §1)
         spins, sign_info = outward_spins(work, patches, spins)
-        global_sign = "winding number"
+        global_sign = "winding number" + (" (the votes carry no weight)" if weak_votes else "")
     else:
         sign_info = {}
         global_sign = f"energy ({'visibility field' if energy == 'dirichlet+rays' else 'winding prior'})"

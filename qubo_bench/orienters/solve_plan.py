@@ -8,8 +8,10 @@ heuristic with a stated quality elsewhere:
 - n ≤ :data:`CPSAT_MAX_N`: CP-SAT within :data:`CPSAT_TIME_LIMIT` seconds (a proof if it gets
   one); when it does not prove optimality, :data:`HEURISTIC_RESTARTS` simulated-annealing restarts
   run as well, the lower of the two energies is kept and CP-SAT's bound gives a certified gap;
-- above: the simulated-annealing restarts alone, reported as "not proven" with the best energy and
-  how many restarts reached it, unless :func:`certified_lower_bound` has a bound to offer.
+- n ≤ :data:`NEAL_MAX_N`: the simulated-annealing restarts alone, reported as "not proven" with the
+  best energy and how many restarts reached it, unless :func:`certified_lower_bound` has a bound to offer;
+- above: one restart of the rank-2 relaxation heuristic (``rank2``: O(n²) per sweep on the dense Q and
+  8(n + 1)² bytes; neal's BQM costs ~1 µs and ~50 bytes per coupling to build, minutes past 10³ patches).
 
 :func:`plan_solver` runs before any assembly, so a solver that refuses the size (say
 ``--solver exhaustive`` on 52 patches) says so at once. :func:`solve` is the single place a
@@ -27,7 +29,7 @@ from qubo_bench.errors import InputError
 
 __all__ = [
     "EXHAUSTIVE_MAX_N", "CPSAT_MAX_N", "CPSAT_TIME_LIMIT", "HEURISTIC_RESTARTS", "HEURISTIC_SWEEPS",
-    "HEURISTIC_WORK", "HEURISTIC_MIN_SWEEPS", "heuristic_sweeps",
+    "HEURISTIC_WORK", "HEURISTIC_MIN_SWEEPS", "heuristic_sweeps", "NEAL_MAX_N", "LARGE_SOLVER",
     "SolvePlan", "SolveOutcome", "plan_solver", "solve", "run_solver_call", "certified_lower_bound",
 ]
 
@@ -44,6 +46,9 @@ HEURISTIC_SWEEPS = 500
 #: never fewer than :data:`HEURISTIC_MIN_SWEEPS`.
 HEURISTIC_WORK = 1.6e9
 HEURISTIC_MIN_SWEEPS = 50
+#: Largest patch count ``auto`` gives to neal; above it, :data:`LARGE_SOLVER` with its parameters.
+NEAL_MAX_N = 2048
+LARGE_SOLVER = ("rank2", {"restarts": 1})
 
 
 def heuristic_sweeps(n: int) -> int:
@@ -160,6 +165,11 @@ def plan_solver(n: int, solver: str = "auto", solver_params: dict | None = None,
                 f"{EXHAUSTIVE_MAX_N} < {n} ≤ {CPSAT_MAX_N} patches: CP-SAT for {cpsat_limit:g} s "
                 f"(a proof if it finds one), else the better of it and {HEURISTIC_RESTARTS} annealing restarts",
             )
+    if n > NEAL_MAX_N:
+        name, params = LARGE_SOLVER
+        return SolvePlan([(name, dict(params), time_limit)],
+                         f"{n} > {NEAL_MAX_N} patches: one restart of the rank-2 relaxation heuristic "
+                         "(O(n²) per sweep on the dense Q; annealing's model would take minutes to build)")
     return SolvePlan([_heuristic_stage(n, time_limit)],
                      f"{n} > {CPSAT_MAX_N} patches: {HEURISTIC_RESTARTS} simulated-annealing restarts "
                      f"(neal, {heuristic_sweeps(n)} sweeps each)")
