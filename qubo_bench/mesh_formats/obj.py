@@ -1,4 +1,5 @@
-"""OBJ: reader, writer and in-place editor.
+"""OBJ: reader, writer and in-place editor, each one pass of a numba kernel over the file's bytes
+(:mod:`qubo_bench.mesh_formats._text_kernels`).
 """
 
 from __future__ import annotations
@@ -7,14 +8,8 @@ import numpy as np
 
 from qubo_bench.errors import InputError
 from qubo_bench.instance import Instance
-from qubo_bench.mesh_formats.polygons import (
-    CannotRewrite,
-    instance_from_polygons,
-    read_lines,
-    reversed_polygon,
-    with_tokens,
-    negate_number,
-)
+from qubo_bench.mesh_formats import _text_kernels as kernels
+from qubo_bench.mesh_formats.polygons import CannotRewrite, PolygonList, index_text, instance_from_polygons, vertex_text
 
 __all__ = ['read_obj', 'read_obj_records', 'obj_text', 'edit_obj']
 
@@ -26,12 +21,35 @@ def read_obj(path: str) -> Instance:
     polylines, as :func:`write_geometry` writes them.
     """
     vertices, polygons, lines = read_obj_records(path)
-    if lines and not polygons:
+    if len(lines) and not len(polygons):
         if np.any(vertices[:, 2] != 0):
             raise InputError("OBJ polylines must lie in the plane z = 0 (3D curves are not supported)")
-        segments = [(a, b) for line in lines for a, b in zip(line[:-1], line[1:])]
-        return Instance(vertices[:, :2], np.array(segments, np.int64).reshape(-1, 2))
+        ends = np.cumsum(lines.sizes)
+        segment_start = np.setdiff1d(np.arange(len(lines.corners)), ends - 1)  # every corner but each line's last
+        segments = np.stack([lines.corners[segment_start], lines.corners[segment_start + 1]], axis=1)
+        return Instance(vertices[:, :2], segments.astype(np.int64).reshape(-1, 2))
     return instance_from_polygons(vertices, polygons)
+
+
+def _scan(path: str):
+    """The file's bytes, line bounds and OBJ record kinds (UTF-8 checked)."""
+    with open(path, "rb") as handle:
+        data = handle.read()
+    data.decode("utf-8", errors="strict")  # the format is text; refuse anything else as before
+    buf = np.frombuffer(data, np.uint8)
+    starts, ends, nexts = kernels.line_bounds(buf)
+    kinds, keyword_end = kernels.obj_kinds(buf, starts, ends)
+    return data, buf, starts, ends, nexts, kinds, keyword_end
+
+
+def _vertices(data, buf, starts, ends, keyword_end, lines, what="a vertex") -> np.ndarray:
+    values, inexact, spans, _, error, line = kernels.parse_vertex_records(buf, starts, ends, keyword_end, lines, 3)
+    if error:
+        raise InputError(f"line {line + 1}: {what} needs 3 coordinates")
+    if len(inexact):  # spellings the exact fast path does not cover: Python's float
+        flat = values.reshape(-1)
+        flat[inexact] = [float(data[a:b]) for a, b in spans[inexact].tolist()]
+    return values
 
 
 def read_obj_records(path: str):
@@ -40,85 +58,56 @@ def read_obj_records(path: str):
     Returns
     -------
     vertices : (V, 3) float64
-    polygons, lines : lists of lists of int
+    polygons, lines : PolygonList
     """
-    vertices, polygons, lines = [], [], []
-    with open(path, encoding="utf-8", errors="strict") as handle:
-        for number, line in enumerate(handle, 1):
-            parts = line.split("#", 1)[0].split()
-            if not parts:
-                continue
-            if parts[0] == "v":
-                if len(parts) < 4:
-                    raise InputError(f"line {number}: a vertex needs 3 coordinates")
-                vertices.append([float(x) for x in parts[1:4]])
-            elif parts[0] in ("f", "l"):
-                indices = [int(p.split("/")[0]) for p in parts[1:]]
-                # OBJ is 1-based; negative indices count back from the latest vertex.
-                record = [i - 1 if i > 0 else len(vertices) + i for i in indices]
-                (polygons if parts[0] == "f" else lines).append(record)
-    return np.array(vertices, np.float64).reshape(-1, 3), polygons, lines
+    data, buf, starts, ends, nexts, kinds, keyword_end = _scan(path)
+    vertices = _vertices(data, buf, starts, ends, keyword_end, np.flatnonzero(kinds == kernels.VERTEX))
+    records = []
+    for kind in (kernels.FACE, kernels.LINE):
+        corners, sizes, error, line = kernels.parse_obj_corners(buf, starts, ends, keyword_end, kinds, kind)
+        if error:
+            raise InputError(f"line {line + 1}: a vertex index is not an integer")
+        records.append(PolygonList(corners, sizes))
+    return vertices.reshape(-1, 3), records[0], records[1]
 
 
 def obj_text(vertices: np.ndarray, polygons) -> str:
     v = np.column_stack([vertices, np.zeros(len(vertices))]) if vertices.shape[1] == 2 else vertices
-    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in v.tolist()]
     keyword = "l" if vertices.shape[1] == 2 else "f"
-    lines += [f"{keyword} " + " ".join(str(i + 1) for i in p) for p in np.asarray(polygons, dtype=object).tolist()]
-    return "\n".join(lines) + "\n"
+    return vertex_text(v, "v ") + index_text(polygons, prefix=keyword, offset=1)
 
 
 def edit_obj(path: str, polygons, flips: np.ndarray, n_vertices: int):
-    lines = read_lines(path)
-    counts = {"v": 0, "vt": 0, "vn": 0}
-    last_normal_line = -1
-    parsed = []  # (line number, corner tokens resolved to absolute 1-based indices)
-    for number, line in enumerate(lines):
-        parts = line.split("#", 1)[0].split()
-        if not parts:
-            continue
-        if parts[0] in counts:
-            counts[parts[0]] += 1
-            if parts[0] == "vn":
-                last_normal_line = number
-        elif parts[0] == "f":
-            parsed.append((number, [_absolute_corner(t, counts) for t in parts[1:]]))
-    if len(parsed) != len(flips):
+    data, buf, starts, ends, nexts, kinds, keyword_end = _scan(path)
+    face_lines = np.flatnonzero(kinds == kernels.FACE)
+    flips = np.asarray(flips, dtype=bool)
+    if len(face_lines) != len(flips):
         raise CannotRewrite("the OBJ face records do not match")
-    normals = [line.split("#", 1)[0].split() for line in lines if line.split()[:1] == ["vn"]]
-    negated = {}  # original vn index (1-based) -> index of its negated copy
-    for (number, corners), flipped in zip(parsed, flips):
-        if not flipped:
-            continue
-        corners = [list(corner) for corner in reversed_polygon(corners)]  # parsed stays as read
-        for corner in corners:
-            if len(corner) == 3 and corner[2]:
-                original = int(corner[2])
-                corner[2] = str(negated.setdefault(original, counts["vn"] + len(negated) + 1))
-        lines[number] = with_tokens(lines[number], ["f"] + ["/".join(c) for c in corners])
-    if negated:
-        last = lines[last_normal_line]
-        newline = last[len(last.rstrip("\r\n")):] or ("\r\n" if lines[0].endswith("\r\n") else "\n")
-        extra = "".join("vn " + " ".join(negate_number(t) for t in normals[original - 1][1:4]) + newline
-                        for original in sorted(negated, key=negated.get))
-        lines[last_normal_line] = last + ("" if last.endswith("\n") else newline) + extra
-        # later faces that count vn back from the latest one would now reach the copies
-        for number, corners in parsed:
-            if number > last_normal_line and _counts_normals_back(lines[number]):
-                lines[number] = with_tokens(lines[number], ["f"] + ["/".join(c) for c in corners])
-    return "".join(lines).encode("utf-8"), len(negated)
-
-
-def _counts_normals_back(line: str) -> bool:
-    """Whether a face record refers to a normal by a negative (relative) index."""
-    corners = line.split("#", 1)[0].split()[1:]
-    return any(len(fields) == 3 and fields[2].startswith("-") for fields in (c.split("/") for c in corners))
-
-
-def _absolute_corner(token: str, counts: dict) -> list:
-    """A face corner 'v[/vt[/vn]]' as a list of absolute 1-based indices (text; '' where empty)."""
-    fields = token.split("/")
-    for k, (field, kind) in enumerate(zip(fields, ("v", "vt", "vn"))):
-        if field.startswith("-"):
-            fields[k] = str(counts[kind] + int(field) + 1)
-    return fields
+    # v, vt, vn records before each line
+    counts = np.stack([np.cumsum(kinds == kind) for kind in (kernels.VERTEX, kernels.TEXTURE, kernels.NORMAL)], axis=1)
+    counts = counts[face_lines].astype(np.int64)
+    normal_lines = np.flatnonzero(kinds == kernels.NORMAL)
+    n_normals = len(normal_lines)
+    references, error_line = kernels.obj_flipped_normals(buf, starts, ends, keyword_end, face_lines, flips,
+                                                         np.ascontiguousarray(counts[:, 2]))
+    if error_line >= 0:
+        raise CannotRewrite(f"line {error_line + 1}: a normal reference is not an integer")
+    if len(references) and (references.min() < 1 or references.max() > n_normals):
+        raise CannotRewrite("a face refers to a normal the file does not have")
+    # negated copies, numbered after the last normal in the order the flipped faces first use them
+    unique, first = np.unique(references, return_index=True)
+    originals = unique[np.argsort(first, kind="stable")]
+    normal_map = np.zeros(n_normals + 1, np.int64)
+    normal_map[originals] = n_normals + 1 + np.arange(len(originals))
+    last_normal_line = int(normal_lines[-1]) if n_normals else -1
+    extra = np.zeros(0, np.uint8)
+    newline = np.frombuffer(b"\n", np.uint8)
+    if len(originals):
+        last = data[starts[last_normal_line]:nexts[last_normal_line]]
+        ending = last[len(last.rstrip(b"\r\n")):]
+        newline = np.frombuffer(ending or (b"\r\n" if data[:nexts[0]].endswith(b"\r\n") else b"\n"), np.uint8)
+        extra = kernels.negated_records(buf, starts, ends, keyword_end, normal_lines[originals - 1],
+                                        np.frombuffer(b"vn", np.uint8), newline)
+    out = kernels.edit_obj_records(buf, starts, ends, nexts, keyword_end, face_lines, flips, counts, normal_map,
+                                   last_normal_line, extra, newline)
+    return out.tobytes(), len(originals)

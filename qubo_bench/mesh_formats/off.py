@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from qubo_bench.errors import InputError
-from qubo_bench.mesh_formats.polygons import negate_number, read_lines, reversed_polygon, vertex_majority_flipped, with_tokens
+from qubo_bench.mesh_formats.polygons import index_text, vertex_text, negate_number, read_lines, reversed_polygon, vertex_majority_flipped, with_tokens
 
 __all__ = ['read_off_polygons', 'off_text', 'edit_off']
 
@@ -34,10 +34,7 @@ def read_off_polygons(path: str):
 
 
 def off_text(vertices: np.ndarray, polygons) -> str:
-    lines = ["OFF", f"{len(vertices)} {len(polygons)} 0"]
-    lines += [f"{x!r} {y!r} {z!r}" for x, y, z in vertices.tolist()]
-    lines += [f"{len(p)} " + " ".join(map(str, p)) for p in polygons]
-    return "\n".join(lines) + "\n"
+    return f"OFF\n{len(vertices)} {len(polygons)} 0\n" + vertex_text(vertices) + index_text(polygons, count_prefix=True)
 
 
 def edit_off(path: str, polygons, flips: np.ndarray, n_vertices: int):

@@ -8,6 +8,8 @@ import numpy as np
 from qubo_bench.errors import InputError
 from qubo_bench.mesh_formats.polygons import (
     CannotRewrite,
+    index_text,
+    vertex_text,
     negate_number,
     reversed_polygon,
     split_lines,
@@ -169,9 +171,7 @@ def ply_text(vertices: np.ndarray, polygons) -> str:
         "property list uchar int vertex_indices",
         "end_header",
     ]
-    body = [f"{x!r} {y!r} {z!r}" for x, y, z in vertices.tolist()]
-    body += [f"{len(p)} " + " ".join(map(str, p)) for p in polygons]
-    return "\n".join(header + body) + "\n"
+    return "\n".join(header) + "\n" + vertex_text(vertices) + index_text(polygons, count_prefix=True)
 
 
 _NORMAL_FIELDS = ("nx", "ny", "nz")

@@ -1,0 +1,603 @@
+"""Private numba kernels of the text mesh formats: numbers parsed and written straight from and to
+bytes, and the OBJ scanner and in-place editor. No Python objects; the formats' modules validate,
+call them once per file and turn their error codes into messages. Slow references: the line-by-line
+Python readers and editors in ``tests/naive_mesh_formats.py``.
+
+A float is parsed exactly (correctly rounded) when it has at most 19 significant digits, a
+mantissa below 2⁵³ and a decimal exponent within ±22 (Clinger's fast path: one rounding); any other
+spelling (17-digit reprs, ``nan``, ``1_000``) is flagged and parsed by Python's ``float``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# Byte values
+_SPACE, _TAB, _CR, _LF, _VT, _FF = 32, 9, 13, 10, 11, 12
+_HASH, _SLASH, _MINUS, _PLUS, _DOT = 35, 47, 45, 43, 46
+_ZERO, _NINE, _LOWER_E, _UPPER_E = 48, 57, 101, 69
+
+#: Error codes of the kernels (the caller words the message).
+OK, BAD_NUMBER, TOO_FEW_VALUES = 0, 1, 2
+
+# OBJ record kinds
+OTHER, VERTEX, TEXTURE, NORMAL, FACE, LINE = 0, 1, 2, 3, 4, 5
+
+_POWERS = np.array([10.0 ** k for k in range(23)])
+
+
+@njit(cache=True)
+def _is_space(c):
+    return c == _SPACE or c == _TAB or c == _CR or c == _VT or c == _FF or c == _LF or (28 <= c <= 31)
+
+
+@njit(cache=True)
+def line_bounds(buf):
+    """Lines split at ``\\n`` only: (starts, ends, nexts) with ``buf[starts:ends]`` the line without
+    its ``\\n`` and ``nexts`` where the following line starts; a final empty line is dropped."""
+    n = buf.shape[0]
+    count = 0
+    for i in range(n):
+        if buf[i] == _LF:
+            count += 1
+    has_tail = n > 0 and buf[n - 1] != _LF
+    n_lines = count + (1 if has_tail else 0)
+    starts = np.empty(n_lines, np.int64)
+    ends = np.empty(n_lines, np.int64)
+    nexts = np.empty(n_lines, np.int64)
+    line = 0
+    start = 0
+    for i in range(n):
+        if buf[i] == _LF:
+            starts[line] = start
+            ends[line] = i
+            nexts[line] = i + 1
+            line += 1
+            start = i + 1
+    if has_tail:
+        starts[line] = start
+        ends[line] = n
+        nexts[line] = n
+    return starts, ends, nexts
+
+
+@njit(cache=True)
+def _token(buf, at, stop):
+    """The next whitespace-separated token in ``buf[at:stop]``: (start, end), start == stop if none."""
+    while at < stop and _is_space(buf[at]):
+        at += 1
+    end = at
+    while end < stop and not _is_space(buf[end]):
+        end += 1
+    return at, end
+
+
+@njit(cache=True)
+def _content_end(buf, start, end):
+    """End of a line's content before its first ``#``."""
+    for i in range(start, end):
+        if buf[i] == _HASH:
+            return i
+    return end
+
+
+@njit(cache=True)
+def parse_float(buf, start, end):
+    """(value, exact): the token ``buf[start:end]`` as a float64; exact False means "use Python's float"."""
+    i = start
+    negative = False
+    if i < end and (buf[i] == _MINUS or buf[i] == _PLUS):
+        negative = buf[i] == _MINUS
+        i += 1
+    mantissa = np.uint64(0)
+    digits = 0
+    any_digit = False
+    exponent = 0
+    while i < end and _ZERO <= buf[i] <= _NINE:
+        any_digit = True
+        if digits > 0 or buf[i] != _ZERO:
+            digits += 1
+            if digits > 19:
+                return 0.0, False
+            mantissa = mantissa * np.uint64(10) + np.uint64(buf[i] - _ZERO)
+        i += 1
+    if i < end and buf[i] == _DOT:
+        i += 1
+        while i < end and _ZERO <= buf[i] <= _NINE:
+            any_digit = True
+            if digits > 0 or buf[i] != _ZERO:
+                digits += 1
+                if digits > 19:
+                    return 0.0, False
+                mantissa = mantissa * np.uint64(10) + np.uint64(buf[i] - _ZERO)
+            exponent -= 1
+            i += 1
+    if not any_digit:
+        return 0.0, False
+    if i < end and (buf[i] == _LOWER_E or buf[i] == _UPPER_E):
+        i += 1
+        exponent_negative = False
+        if i < end and (buf[i] == _MINUS or buf[i] == _PLUS):
+            exponent_negative = buf[i] == _MINUS
+            i += 1
+        if i >= end:
+            return 0.0, False
+        written = 0
+        while i < end and _ZERO <= buf[i] <= _NINE:
+            if written < 10000:
+                written = written * 10 + (buf[i] - _ZERO)
+            i += 1
+        exponent += -written if exponent_negative else written
+    if i != end:
+        return 0.0, False
+    if mantissa > np.uint64(9007199254740992):
+        return 0.0, False
+    value = float(mantissa)
+    if mantissa != 0:
+        if exponent > 22 or exponent < -22:
+            return 0.0, False
+        if exponent >= 0:
+            value = value * _POWERS[exponent]
+        else:
+            value = value / _POWERS[-exponent]
+    return (-value if negative else value), True
+
+
+@njit(cache=True)
+def parse_int(buf, start, end):
+    """(value, ok): a decimal integer token with an optional sign (at most 18 digits)."""
+    i = start
+    negative = False
+    if i < end and (buf[i] == _MINUS or buf[i] == _PLUS):
+        negative = buf[i] == _MINUS
+        i += 1
+    if i >= end or end - i > 18:
+        return 0, False
+    value = 0
+    while i < end:
+        c = buf[i]
+        if c < _ZERO or c > _NINE:
+            return 0, False
+        value = value * 10 + (c - _ZERO)
+        i += 1
+    return (-value if negative else value), True
+
+
+@njit(cache=True)
+def obj_kinds(buf, starts, ends):
+    """(L,) int8 record kind of every OBJ line (:data:`VERTEX`, ... or :data:`OTHER`) and (L,) the
+    end of its keyword."""
+    n_lines = starts.shape[0]
+    kinds = np.zeros(n_lines, np.int8)
+    keyword_end = np.empty(n_lines, np.int64)
+    for line in range(n_lines):
+        stop = _content_end(buf, starts[line], ends[line])
+        a, b = _token(buf, starts[line], stop)
+        keyword_end[line] = b
+        if b - a == 1:
+            if buf[a] == 118:  # v
+                kinds[line] = VERTEX
+            elif buf[a] == 102:  # f
+                kinds[line] = FACE
+            elif buf[a] == 108:  # l
+                kinds[line] = LINE
+        elif b - a == 2 and buf[a] == 118:
+            if buf[a + 1] == 116:  # vt
+                kinds[line] = TEXTURE
+            elif buf[a + 1] == 110:  # vn
+                kinds[line] = NORMAL
+    return kinds, keyword_end
+
+
+@njit(cache=True)
+def parse_vertex_records(buf, starts, ends, keyword_end, lines, n_values):
+    """The first ``n_values`` numbers of each of ``lines``.
+
+    Returns
+    -------
+    values : (len(lines), n_values) float64
+    inexact : (len(lines) * n_values,) int64 pairs start/end are in ``spans``: tokens to parse in Python
+    spans : (len(lines) * n_values, 2) int64 token bounds of every value
+    n_inexact : int
+    error : int
+        :data:`OK` or :data:`TOO_FEW_VALUES`; ``error_line`` is then the offending line.
+    error_line : int
+    """
+    n = lines.shape[0]
+    values = np.zeros((n, n_values), np.float64)
+    spans = np.empty((n * n_values, 2), np.int64)
+    inexact = np.empty(n * n_values, np.int64)
+    n_inexact = 0
+    for r in range(n):
+        line = lines[r]
+        stop = _content_end(buf, starts[line], ends[line])
+        at = keyword_end[line]
+        for k in range(n_values):
+            a, b = _token(buf, at, stop)
+            if a >= stop:
+                return values, inexact[:n_inexact], spans, n_inexact, TOO_FEW_VALUES, line
+            value, exact = parse_float(buf, a, b)
+            values[r, k] = value
+            spans[r * n_values + k, 0] = a
+            spans[r * n_values + k, 1] = b
+            if not exact:
+                inexact[n_inexact] = r * n_values + k
+                n_inexact += 1
+            at = b
+    return values, inexact[:n_inexact], spans, n_inexact, OK, -1
+
+
+@njit(cache=True)
+def parse_obj_corners(buf, starts, ends, keyword_end, kinds, wanted):
+    """Vertex indices (0-based, relative ones resolved) of the records of kind ``wanted`` (f or l).
+
+    Returns
+    -------
+    corners : (C,) int64
+    sizes : (R,) int64
+        Corners per record, in file order.
+    error : int
+    error_line : int
+    """
+    n_lines = starts.shape[0]
+    n_records = 0
+    n_tokens = 0
+    for line in range(n_lines):
+        if kinds[line] == wanted:
+            n_records += 1
+            n_tokens += ends[line] - keyword_end[line]
+    corners = np.empty(n_tokens // 2 + 1, np.int64)
+    sizes = np.zeros(n_records, np.int64)
+    n_vertices = 0
+    record = 0
+    at_corner = 0
+    for line in range(n_lines):
+        kind = kinds[line]
+        if kind == VERTEX:
+            n_vertices += 1
+            continue
+        if kind != wanted:
+            continue
+        stop = _content_end(buf, starts[line], ends[line])
+        at = keyword_end[line]
+        while True:
+            a, b = _token(buf, at, stop)
+            if a >= stop:
+                break
+            field_end = a
+            while field_end < b and buf[field_end] != _SLASH:
+                field_end += 1
+            index, ok = parse_int(buf, a, field_end)
+            if not ok:
+                return corners[:at_corner], sizes, BAD_NUMBER, line
+            corners[at_corner] = index - 1 if index > 0 else n_vertices + index
+            at_corner += 1
+            sizes[record] += 1
+            at = b
+        record += 1
+    return corners[:at_corner].copy(), sizes, OK, -1
+
+
+# --- writing ---------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _write_int(out, at, value):
+    """Write ``value`` in decimal at ``out[at:]``; returns the new end."""
+    if value < 0:
+        out[at] = _MINUS
+        at += 1
+        value = -value
+    if value == 0:
+        out[at] = _ZERO
+        return at + 1
+    digits = 0
+    probe = value
+    while probe > 0:
+        digits += 1
+        probe //= 10
+    for k in range(digits - 1, -1, -1):
+        out[at + k] = _ZERO + value % 10
+        value //= 10
+    return at + digits
+
+
+@njit(cache=True)
+def write_index_records(prefix, corners, sizes, offset, count_prefix):
+    """Text records ``prefix [count] i1 i2 ...\\n`` (indices plus ``offset``), one per polygon.
+
+    Parameters
+    ----------
+    prefix : (k,) uint8
+        The record's leading bytes (``b"f"``, ``b""``).
+    corners : (C,) int64
+    sizes : (P,) int64
+    offset : int
+        Added to every index (1 for OBJ).
+    count_prefix : bool
+        Write each record's corner count first (OFF, PLY).
+    """
+    out = np.empty(corners.shape[0] * 21 + sizes.shape[0] * (prefix.shape[0] + 23), np.uint8)
+    at = 0
+    corner = 0
+    for p in range(sizes.shape[0]):
+        for k in range(prefix.shape[0]):
+            out[at] = prefix[k]
+            at += 1
+        first = True
+        if count_prefix:
+            at = _write_int(out, at, sizes[p])
+            first = False
+        for _ in range(sizes[p]):
+            if not first:
+                out[at] = _SPACE
+                at += 1
+            elif prefix.shape[0] > 0:
+                out[at] = _SPACE
+                at += 1
+            first = False
+            at = _write_int(out, at, corners[corner] + offset)
+            corner += 1
+        out[at] = _LF
+        at += 1
+    return out[:at].copy()
+
+
+# --- the OBJ editor --------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _corner_fields(buf, a, b, bounds):
+    """Split the corner token ``buf[a:b]`` at '/' into ``bounds`` (pairs); returns the field count."""
+    n = 0
+    start = a
+    for i in range(a, b + 1):
+        if i == b or buf[i] == _SLASH:
+            if n < bounds.shape[0]:
+                bounds[n, 0] = start
+                bounds[n, 1] = i
+            n += 1
+            start = i + 1
+    return n
+
+
+@njit(cache=True)
+def _corner_tokens(buf, start, stop, at, tokens):
+    """Token bounds of a face record's corners into ``tokens``; returns their count."""
+    n = 0
+    while True:
+        a, b = _token(buf, at, stop)
+        if a >= stop:
+            return n
+        tokens[n, 0] = a
+        tokens[n, 1] = b
+        n += 1
+        at = b
+
+
+@njit(cache=True)
+def obj_flipped_normals(buf, starts, ends, keyword_end, face_lines, flips, normals_before):
+    """The normal references of the flipped faces, absolute, in the editor's order (faces in file
+    order, each one's corners in reversed-polygon order: first, last, ..., second).
+
+    Returns
+    -------
+    references : (R,) int64
+    error_line : int
+        -1, or a line whose normal reference is not an integer.
+    """
+    total = 0
+    for r in range(face_lines.shape[0]):
+        if flips[r]:
+            total += ends[face_lines[r]] - starts[face_lines[r]]
+    references = np.empty(total // 2 + 1, np.int64)
+    n_refs = 0
+    tokens = np.empty((4096, 2), np.int64)
+    bounds = np.empty((4, 2), np.int64)
+    for r in range(face_lines.shape[0]):
+        if not flips[r]:
+            continue
+        line = face_lines[r]
+        stop = _content_end(buf, starts[line], ends[line])
+        if (stop - keyword_end[line]) // 2 + 1 > tokens.shape[0]:
+            tokens = np.empty(((stop - keyword_end[line]) // 2 + 1, 2), np.int64)
+        n = _corner_tokens(buf, starts[line], stop, keyword_end[line], tokens)
+        for j in range(n):
+            k = 0 if j == 0 else n - j
+            n_fields = _corner_fields(buf, tokens[k, 0], tokens[k, 1], bounds)
+            if n_fields != 3 or bounds[2, 1] == bounds[2, 0]:
+                continue
+            value, ok = parse_int(buf, bounds[2, 0], bounds[2, 1])
+            if not ok:
+                return references[:n_refs], line
+            if buf[bounds[2, 0]] == _MINUS:
+                value = normals_before[r] + value + 1
+            references[n_refs] = value
+            n_refs += 1
+    return references[:n_refs].copy(), -1
+
+
+@njit(cache=True)
+def _write_field(buf, out, at, a, b, count, resolve):
+    """One corner field: copied, or, when it counts back (``-k``), made absolute from ``count``."""
+    if resolve and b > a and buf[a] == _MINUS:
+        value, ok = parse_int(buf, a, b)
+        return _write_int(out, at, count + value + 1)
+    for i in range(a, b):
+        out[at] = buf[i]
+        at += 1
+    return at
+
+
+@njit(cache=True)
+def _counts_normals_back(buf, tokens, n, bounds):
+    for j in range(n):
+        if _corner_fields(buf, tokens[j, 0], tokens[j, 1], bounds) == 3 and bounds[2, 1] > bounds[2, 0] \
+                and buf[bounds[2, 0]] == _MINUS:
+            return True
+    return False
+
+
+@njit(cache=True)
+def edit_obj_records(buf, starts, ends, nexts, keyword_end, face_lines, flips, counts, normal_map,
+                     last_normal_line, extra, newline):
+    """The OBJ file with the flipped faces reversed (first corner kept) and the rest copied.
+
+    Parameters
+    ----------
+    buf : (B,) uint8
+    starts, ends, nexts : (L,) int64
+        From :func:`line_bounds`.
+    keyword_end : (L,) int64
+    face_lines : (P,) int64
+        Line of every ``f`` record.
+    flips : (P,) bool
+    counts : (P, 3) int64
+        ``v``, ``vt``, ``vn`` records before each face record (to make relative references absolute).
+    normal_map : (N + 1,) int64
+        New index of the negated copy of normal k (1-based), 0 where none.
+    last_normal_line : int
+        The copies (``extra``) go after this line; later faces that count normals back are made absolute.
+    extra : (X,) uint8
+    newline : (2,) or (1,) uint8
+        Written before ``extra`` when the last normal line has no line ending.
+    """
+    n_lines = starts.shape[0]
+    out = np.empty(buf.shape[0] + buf.shape[0] // 4 + extra.shape[0] + newline.shape[0] + 64, np.uint8)
+    tokens = np.empty((4096, 2), np.int64)
+    bounds = np.empty((8, 2), np.int64)
+    record = 0
+    at = 0
+    for line in range(n_lines):
+        mode = 0
+        if record < face_lines.shape[0] and face_lines[record] == line:
+            stop = _content_end(buf, starts[line], ends[line])
+            if (stop - keyword_end[line]) // 2 + 1 > tokens.shape[0]:
+                tokens = np.empty(((stop - keyword_end[line]) // 2 + 1, 2), np.int64)
+            n = _corner_tokens(buf, starts[line], stop, keyword_end[line], tokens)
+            if flips[record]:
+                mode = 1
+            elif line > last_normal_line >= 0 and extra.shape[0] > 0 and _counts_normals_back(buf, tokens, n, bounds):
+                mode = 2
+        if mode == 0:
+            if at + nexts[line] - starts[line] > out.shape[0]:
+                grown = np.empty(2 * out.shape[0] + nexts[line] - starts[line], np.uint8)
+                grown[:at] = out[:at]
+                out = grown
+            for i in range(starts[line], nexts[line]):
+                out[at] = buf[i]
+                at += 1
+        else:
+            need = at + (nexts[line] - starts[line]) + 64 * (n + 1)
+            if need > out.shape[0]:
+                grown = np.empty(2 * need, np.uint8)
+                grown[:at] = out[:at]
+                out = grown
+            content_end = ends[line]
+            while content_end > starts[line] and buf[content_end - 1] == _CR:
+                content_end -= 1
+            hash_at = _content_end(buf, starts[line], content_end)
+            body_start = starts[line]
+            while body_start < hash_at and _is_space(buf[body_start]):
+                body_start += 1
+            body_end = hash_at
+            while body_end > body_start and _is_space(buf[body_end - 1]):
+                body_end -= 1
+            for i in range(starts[line], body_start):  # indentation
+                out[at] = buf[i]
+                at += 1
+            out[at] = 102  # f
+            at += 1
+            for j in range(n):
+                k = j if mode == 2 else (0 if j == 0 else n - j)
+                out[at] = _SPACE
+                at += 1
+                n_fields = _corner_fields(buf, tokens[k, 0], tokens[k, 1], bounds)
+                for field in range(min(n_fields, bounds.shape[0])):
+                    if field > 0:
+                        out[at] = _SLASH
+                        at += 1
+                    a, b = bounds[field, 0], bounds[field, 1]
+                    if mode == 1 and field == 2 and n_fields == 3 and b > a:
+                        value, ok = parse_int(buf, a, b)
+                        if buf[a] == _MINUS:
+                            value = counts[record, 2] + value + 1
+                        at = _write_int(out, at, normal_map[value])
+                    elif field < 3:
+                        at = _write_field(buf, out, at, a, b, counts[record, field], True)
+                    else:
+                        at = _write_field(buf, out, at, a, b, 0, False)
+                if n_fields > bounds.shape[0]:  # more than 8 fields: the rest as written
+                    for i in range(bounds[bounds.shape[0] - 1, 1], tokens[k, 1]):
+                        out[at] = buf[i]
+                        at += 1
+            if hash_at < content_end:
+                if body_end < hash_at:
+                    for i in range(body_end, hash_at):
+                        out[at] = buf[i]
+                        at += 1
+                else:
+                    out[at] = _SPACE
+                    at += 1
+                for i in range(hash_at, nexts[line]):
+                    out[at] = buf[i]
+                    at += 1
+            else:
+                for i in range(body_end, nexts[line]):
+                    out[at] = buf[i]
+                    at += 1
+        if record < face_lines.shape[0] and face_lines[record] == line:
+            record += 1
+        if line == last_normal_line and extra.shape[0] > 0:
+            if at + extra.shape[0] + newline.shape[0] > out.shape[0]:
+                grown = np.empty(2 * (at + extra.shape[0] + newline.shape[0]), np.uint8)
+                grown[:at] = out[:at]
+                out = grown
+            if nexts[line] == ends[line]:  # the last line, without a line ending
+                for i in range(newline.shape[0]):
+                    out[at] = newline[i]
+                    at += 1
+            for i in range(extra.shape[0]):
+                out[at] = extra[i]
+                at += 1
+    return out[:at].copy()
+
+
+@njit(cache=True)
+def negated_records(buf, starts, ends, keyword_end, lines, prefix, newline):
+    """``prefix`` + the first three numbers of each of ``lines`` with their signs flipped, as text
+    (a leading ``-`` dropped, ``+`` turned into ``-``, else ``-`` added), one record per line."""
+    size = 0
+    for r in range(lines.shape[0]):
+        size += ends[lines[r]] - starts[lines[r]] + 4 + prefix.shape[0] + newline.shape[0]
+    out = np.empty(size, np.uint8)
+    at = 0
+    for r in range(lines.shape[0]):
+        line = lines[r]
+        stop = _content_end(buf, starts[line], ends[line])
+        for i in range(prefix.shape[0]):
+            out[at] = prefix[i]
+            at += 1
+        position = keyword_end[line]
+        for k in range(3):
+            a, b = _token(buf, position, stop)
+            if a >= stop:
+                break
+            out[at] = _SPACE
+            at += 1
+            if buf[a] == _MINUS:
+                a += 1
+            else:
+                out[at] = _MINUS
+                at += 1
+                if buf[a] == _PLUS:
+                    a += 1
+            for i in range(a, b):
+                out[at] = buf[i]
+                at += 1
+            position = b
+        for i in range(newline.shape[0]):
+            out[at] = newline[i]
+            at += 1
+    return out[:at].copy()
