@@ -1,0 +1,99 @@
+"""Slow, obvious references of the OBJ reader and in-place editor: the line-by-line Python versions the
+numba kernels of qubo_bench/mesh_formats/_text_kernels.py replaced (tests only)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from qubo_bench.errors import InputError
+from qubo_bench.mesh_formats.polygons import (
+    CannotRewrite,
+    read_lines,
+    reversed_polygon,
+    with_tokens,
+    negate_number,
+)
+
+
+
+
+def read_obj_records(path: str):
+    """Vertices, ``f`` polygons and ``l`` polylines of an OBJ file, 0-based, in file order.
+
+    Returns
+    -------
+    vertices : (V, 3) float64
+    polygons, lines : lists of lists of int
+    """
+    vertices, polygons, lines = [], [], []
+    with open(path, encoding="utf-8", errors="strict") as handle:
+        for number, line in enumerate(handle, 1):
+            parts = line.split("#", 1)[0].split()
+            if not parts:
+                continue
+            if parts[0] == "v":
+                if len(parts) < 4:
+                    raise InputError(f"line {number}: a vertex needs 3 coordinates")
+                vertices.append([float(x) for x in parts[1:4]])
+            elif parts[0] in ("f", "l"):
+                indices = [int(p.split("/")[0]) for p in parts[1:]]
+                # OBJ is 1-based; negative indices count back from the latest vertex.
+                record = [i - 1 if i > 0 else len(vertices) + i for i in indices]
+                (polygons if parts[0] == "f" else lines).append(record)
+    return np.array(vertices, np.float64).reshape(-1, 3), polygons, lines
+
+
+def edit_obj(path: str, polygons, flips: np.ndarray, n_vertices: int):
+    lines = read_lines(path)
+    counts = {"v": 0, "vt": 0, "vn": 0}
+    last_normal_line = -1
+    parsed = []  # (line number, corner tokens resolved to absolute 1-based indices)
+    for number, line in enumerate(lines):
+        parts = line.split("#", 1)[0].split()
+        if not parts:
+            continue
+        if parts[0] in counts:
+            counts[parts[0]] += 1
+            if parts[0] == "vn":
+                last_normal_line = number
+        elif parts[0] == "f":
+            parsed.append((number, [_absolute_corner(t, counts) for t in parts[1:]]))
+    if len(parsed) != len(flips):
+        raise CannotRewrite("the OBJ face records do not match")
+    normals = [line.split("#", 1)[0].split() for line in lines if line.split()[:1] == ["vn"]]
+    negated = {}  # original vn index (1-based) -> index of its negated copy
+    for (number, corners), flipped in zip(parsed, flips):
+        if not flipped:
+            continue
+        corners = [list(corner) for corner in reversed_polygon(corners)]  # parsed stays as read
+        for corner in corners:
+            if len(corner) == 3 and corner[2]:
+                original = int(corner[2])
+                corner[2] = str(negated.setdefault(original, counts["vn"] + len(negated) + 1))
+        lines[number] = with_tokens(lines[number], ["f"] + ["/".join(c) for c in corners])
+    if negated:
+        last = lines[last_normal_line]
+        newline = last[len(last.rstrip("\r\n")):] or ("\r\n" if lines[0].endswith("\r\n") else "\n")
+        extra = "".join("vn " + " ".join(negate_number(t) for t in normals[original - 1][1:4]) + newline
+                        for original in sorted(negated, key=negated.get))
+        lines[last_normal_line] = last + ("" if last.endswith("\n") else newline) + extra
+        # later faces that count vn back from the latest one would now reach the copies
+        for number, corners in parsed:
+            if number > last_normal_line and _counts_normals_back(lines[number]):
+                lines[number] = with_tokens(lines[number], ["f"] + ["/".join(c) for c in corners])
+    return "".join(lines).encode("utf-8"), len(negated)
+
+
+def _counts_normals_back(line: str) -> bool:
+    """Whether a face record refers to a normal by a negative (relative) index."""
+    corners = line.split("#", 1)[0].split()[1:]
+    return any(len(fields) == 3 and fields[2].startswith("-") for fields in (c.split("/") for c in corners))
+
+
+def _absolute_corner(token: str, counts: dict) -> list:
+    """A face corner 'v[/vt[/vn]]' as a list of absolute 1-based indices (text; '' where empty)."""
+    fields = token.split("/")
+    for k, (field, kind) in enumerate(zip(fields, ("v", "vt", "vn"))):
+        if field.startswith("-"):
+            fields[k] = str(counts[kind] + int(field) + 1)
+    return fields
