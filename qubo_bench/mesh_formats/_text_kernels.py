@@ -279,6 +279,23 @@ def parse_obj_corners(buf, starts, ends, keyword_end, kinds, wanted):
     return corners[:at_corner].copy(), sizes, OK, -1
 
 
+@njit(cache=True)
+def gather_tokens(buf, spans, which):
+    """The tokens ``spans[which]`` copied into one space-separated buffer (for numpy's text parser)."""
+    size = 0
+    for k in range(which.shape[0]):
+        size += spans[which[k], 1] - spans[which[k], 0] + 1
+    out = np.empty(size, np.uint8)
+    at = 0
+    for k in range(which.shape[0]):
+        for i in range(spans[which[k], 0], spans[which[k], 1]):
+            out[at] = buf[i]
+            at += 1
+        out[at] = _SPACE
+        at += 1
+    return out
+
+
 # --- writing ---------------------------------------------------------------------------------
 
 

@@ -46,9 +46,14 @@ def _vertices(data, buf, starts, ends, keyword_end, lines, what="a vertex") -> n
     values, inexact, spans, _, error, line = kernels.parse_vertex_records(buf, starts, ends, keyword_end, lines, 3)
     if error:
         raise InputError(f"line {line + 1}: {what} needs 3 coordinates")
-    if len(inexact):  # spellings the exact fast path does not cover: Python's float
+    if len(inexact):  # spellings the exact fast path does not cover (17-digit reprs, nan, ...)
         flat = values.reshape(-1)
-        flat[inexact] = [float(data[a:b]) for a, b in spans[inexact].tolist()]
+        text = kernels.gather_tokens(buf, spans, inexact).tobytes()
+        parsed = np.fromstring(text, dtype=np.float64, sep=" ") if text.isascii() else np.zeros(0)
+        if len(parsed) == len(inexact):  # numpy's parser rounds correctly, as float() does
+            flat[inexact] = parsed
+        else:  # a spelling numpy's parser does not take (1_000): Python's float, one by one
+            flat[inexact] = [float(data[a:b]) for a, b in spans[inexact].tolist()]
     return values
 
 
