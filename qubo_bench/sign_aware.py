@@ -83,12 +83,15 @@ __all__ = [
 NEGLIGIBLE_FIELD = 0.01
 
 
-def field_weight(Q, votes) -> float:
-    """Σ_i r̃_i |v_i| / Σ_i r̃_i: the mean strength of the (weighted) votes, in [0, 1], each patch
-    counted by the coupling mass r̃ the visibility field scales it with."""
-    r = np.abs(visibility_field(Q, np.ones(len(np.asarray(votes)))))
+def field_weight(problem: IsingProblem) -> float:
+    """Σ_i |h_i| / (λ Σ_i r̃_i) of a :func:`sign_aware_problem`: the mean strength of its votes, in
+    [0, 1], each patch counted by the coupling mass r̃ its vote is scaled with (0 without a field)."""
+    lam = float(problem.meta.get("lam", 0.0))
+    if lam <= 0.0 or not problem.has_linear:
+        return 0.0
+    r = np.abs(visibility_field(problem.Q, np.ones(problem.n), 1.0))
     total = float(r.sum())
-    return float(np.sum(r * np.abs(np.asarray(votes, dtype=np.float64))) / total) if total > 0 else 0.0
+    return float(np.abs(problem.h).sum()) / (lam * total) if total > 0 else 0.0
 
 
 DEFAULT_LAMBDA = 16.0
