@@ -10,6 +10,7 @@ from qubo_bench.orienters import energy_orienters as energy_module
 from qubo_bench.orienters import get_orienter, ray_visibility
 from qubo_bench.orienters.solve_plan import CPSAT_MAX_N, EXHAUSTIVE_MAX_N, plan_solver
 from qubo_bench.orienters.solve_stages import solve
+from qubo_bench.patches import extract_patches
 from qubo_bench.scoring import face_measures, orientation_accuracy
 from solvers.memory import InsufficientMemory
 from solvers.problem import IsingProblem
@@ -215,3 +216,43 @@ def test_a_plugin_solver_that_dies_cannot_take_orient_with_it():
     outcome = solve(problem, plan, seed=0, sandbox=solve_in_sandbox)  # the next stage still solves it
     assert outcome.solver == "exhaustive" and outcome.proven_optimal
     assert outcome.stage_results[0]["status"] in ("error", "timeout")
+
+
+def test_auto_hands_large_patch_counts_to_rank2_while_the_energy_fits():
+    from qubo_bench.orienters.solve_plan import NEAL_MAX_N, plan_solver
+
+    assert plan_solver(NEAL_MAX_N).stages[0][0] == "neal"
+    assert plan_solver(NEAL_MAX_N + 1).stages[0][0] == "rank2"
+    from solvers.memory import available_bytes
+
+    assert energy_module.energy_fits(10_000) == (energy_module.energy_bytes(10_000) <= 0.9 * available_bytes())
+    assert not energy_module.energy_fits(energy_module.MAX_ENERGY_PATCHES + 1)
+
+
+def test_votes_without_weight_leave_the_global_sign_to_the_winding_number():
+    from qubo_bench.sign_aware import field_weight, sign_aware_problem
+
+    instance = generate("gaps3d", seed=0, faces=320, patches=6)
+    from qubo_bench.energy_model import assemble_instance
+
+    problem = assemble_instance(instance).problem
+    n = problem.n
+    assert field_weight(sign_aware_problem(problem, np.zeros(n))) == 0.0
+    assert field_weight(sign_aware_problem(problem, np.ones(n))) == pytest.approx(1.0)
+    assert field_weight(sign_aware_problem(problem, np.full(n, -0.5))) == pytest.approx(0.5)
+    # a field far too weak to say anything: the winding number chooses, and chooses outward
+    spins, how, _ = energy_module._global_sign(instance, extract_patches(instance),
+                                             sign_aware_problem(problem, np.full(n, 1e-4)),
+                                             -np.ones(n, np.int8), "dirichlet+rays")
+    assert how.startswith("winding number")
+
+
+def test_subdivided_real_shape_keeps_the_surface_closed_and_outward():
+    from qubo_bench.generators.shapes3d import signed_volume, subdivided, sphere
+
+    vertices, faces = sphere(80)
+    finer_vertices, finer_faces = subdivided(vertices, faces, 1)
+    assert len(finer_faces) == 4 * len(faces)
+    patches = extract_patches((finer_vertices, finer_faces), strict=True)
+    assert patches.n_patches == 1 and patches.n_boundary_edges == 0
+    assert signed_volume(finer_vertices, finer_faces) == pytest.approx(signed_volume(vertices, faces))
