@@ -9,6 +9,7 @@ import pytest
 from qubo_bench.sandbox.environment import environment_info
 from qubo_bench.results.store import ResultStore
 from qubo_bench.report import scale
+from qubo_bench.scoring import time_to_target
 from qubo_bench.report.build import build_report, load_results
 
 SCALE = 100.0  # energy scale of every synthetic instance
@@ -29,24 +30,24 @@ def test_nominal_size_rounds_to_1_2_3_5_steps_in_log_scale():
 
 def test_time_to_target_reads_the_trace_and_falls_back_on_the_final_energy():
     run = _run(energy=10.0, reference_energy=10.0, trace=[(0.1, 30.0), (0.5, 10.05), (2.0, 10.0)], wall_time=3.0)
-    assert scale.time_to_target(run, 0.0) == 2.0
-    assert scale.time_to_target(run, 0.01) == 0.5  # 10.05 is 0.5 % above E* = 10
-    assert scale.time_to_target(run, 2.5) == 0.1
+    assert time_to_target(run, 0.0) == 2.0
+    assert time_to_target(run, 0.01) == 0.5  # 10.05 is 0.5 % above E* = 10
+    assert time_to_target(run, 2.5) == 0.1
     # No trace: the final energy at the end of the run.
-    assert scale.time_to_target(_run(energy=10.0, reference_energy=10.0, wall_time=3.0), 0.0) == 3.0
+    assert time_to_target(_run(energy=10.0, reference_energy=10.0, wall_time=3.0), 0.0) == 3.0
     # Never within the target; no solution at all.
-    assert scale.time_to_target(_run(energy=12.0, reference_energy=10.0, trace=[(1.0, 12.0)]), 0.1) == math.inf
-    assert scale.time_to_target(_run(status="skipped", energy=None), 0.5) == math.inf
-    assert scale.time_to_target(_run(status="timeout", energy=None, wall_time=9.0), 0.5) == math.inf
+    assert time_to_target(_run(energy=12.0, reference_energy=10.0, trace=[(1.0, 12.0)]), 0.1) == math.inf
+    assert time_to_target(_run(status="skipped", energy=None), 0.5) == math.inf
+    assert time_to_target(_run(status="timeout", energy=None, wall_time=9.0), 0.5) == math.inf
     # A trace that claims less than the recomputed final energy is not believed.
     liar = _run(energy=12.0, reference_energy=10.0, trace=[(0.2, 10.0)], wall_time=1.0)
-    assert scale.time_to_target(liar, 0.0) == math.inf
+    assert time_to_target(liar, 0.0) == math.inf
 
 
 def test_zero_reference_uses_the_energy_scale():
     run = _run(energy=0.5, reference_energy=0.0, trace=[(0.3, 0.5)])
-    assert scale.time_to_target(run, 0.01) == 0.3  # 0.5 / SCALE = 0.5 %
-    assert scale.time_to_target(run, 0.001) == math.inf
+    assert time_to_target(run, 0.01) == 0.3  # 0.5 / SCALE = 0.5 %
+    assert time_to_target(run, 0.001) == math.inf
 
 
 def test_rule_skips_are_left_out_and_declines_kept():
