@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 
 from solvers._dense_kernels import descend_dense
-from solvers._params import check_bool, check_choice, check_int
+from solvers.params import check_bool, check_choice, check_int
 from solvers.dimod_sampling import NumbaEngineMixin, PresetStartsMixin, SamplerSolver, random_states, sample_in_chunks
 
 __all__ = ["SteepestDescentSolver", "DESCENT_UPDATE_RATE"]

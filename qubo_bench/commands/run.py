@@ -58,6 +58,8 @@ def run(args) -> int:
     from qubo_bench.errors import InputError
     from qubo_bench.paths import check_output
 
+    if not args.db.strip():
+        raise InputError("--db needs a file name, got an empty one (SQLite would keep the runs in memory and lose them)")
     if args.shipped is not None:
         if args.campaign is not None:
             raise InputError("give a campaign file or --campaign NAME, not both")
@@ -89,10 +91,18 @@ def run(args) -> int:
               f"{len(campaign.solvers)} solver configurations, {runs} runs at most (before skip rules); every "
               f"instance builds; {args.db} {where}")
         return 0
-    with ResultStore(args.db) as store:
+    if args.executor == "dask":
+        executor.connect()  # an unreachable scheduler fails now, before the store exists
+    store = ResultStore(args.db)
+    try:
         outcome = run_campaign(campaign, store, executor, progress=not args.quiet, bounds_max_n=args.bounds)
         # This campaign's runs, under this campaign's labels.
         read = read_scored(store, references=campaign.references, labels=outcome.run_keys)
+    except BaseException:
+        store.discard_if_unused()  # a failure before the first run leaves no empty store, -wal or -shm
+        raise
+    store.close()
+    _warn_run_problems(read.scored)
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
     others = f", {outcome.by_others} being run by another runner on {args.db}" if outcome.by_others else ""
     line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "
@@ -117,3 +127,19 @@ def run(args) -> int:
         print(f"certified optimal by the lower bound on {certified} of {len(bounded)} instances with a bound")
     print(line)
     return 0
+
+
+def _warn_run_problems(runs) -> None:
+    """One warning line per distinct failure message and per solver with overruns (this campaign's runs)."""
+    import warnings
+
+    from qubo_bench import scoring
+    from solvers.harness import HarnessWarning
+
+    for row in scoring.failure_message_table(runs):
+        warnings.warn(f"{row['solver']}: {row['count']} {row['status']} run{'s' if row['count'] > 1 else ''}: "
+                      f"{row['message']}", HarnessWarning)
+    for row in scoring.run_problem_table(runs):
+        if row["overruns"]:
+            warnings.warn(f"{row['solver']}: {row['overruns']} of {row['runs']} runs over their time limit by more "
+                          "than 10 % + 1 s", HarnessWarning)

@@ -9,16 +9,20 @@ job; this module re-exports every public name, so ``scoring.score_runs`` etc. ke
   of a run, and the TTS99 of time-budget runs from their traces;
 - :mod:`.truth`: ground-truth accuracy of one orientation;
 - :mod:`.aggregation`: reference optima and the tables across runs;
+- :mod:`.run_problems`: failed, error and killed runs, overruns and dropped claims per solver, with
+  their messages;
 - :mod:`.text`: the terminal table (``qubo-bench run``'s summary).
 
 Definitions are in each module's docstring and in MATH.md §8.
 """
 
-from qubo_bench.scoring import aggregation, metrics, text, traces, truth
+from qubo_bench.scoring import aggregation, metrics, run_problems, text, traces, truth
 from qubo_bench.scoring.aggregation import *  # noqa: F401,F403
 from qubo_bench.scoring.metrics import *  # noqa: F401,F403
+from qubo_bench.scoring.run_problems import *  # noqa: F401,F403
 from qubo_bench.scoring.text import *  # noqa: F401,F403
 from qubo_bench.scoring.traces import *  # noqa: F401,F403
 from qubo_bench.scoring.truth import *  # noqa: F401,F403
 
-__all__ = [*aggregation.__all__, *metrics.__all__, *text.__all__, *traces.__all__, *truth.__all__]
+__all__ = [*aggregation.__all__, *metrics.__all__, *run_problems.__all__, *text.__all__, *traces.__all__,
+           *truth.__all__]
