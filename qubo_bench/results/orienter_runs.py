@@ -39,7 +39,7 @@ def orienter_rows(runs, instances) -> list:
         score = run.get("accuracy_up_to_flip") if family == "open3d" else run.get("accuracy")
         wall_time = run.get("wall_time")
         rows.append({
-            "family": family, "case": params.get("mesh") or params.get("shape") or "", "K": params.get("patches"),
+            "family": family, "case": _case_name(params), "K": params.get("patches"),
             "seed": meta.get("seed"), "orienter": run["solver"], "status": run["status"],
             "score": math.nan if score is None else float(score),
             "wall_time": math.nan if wall_time is None else float(wall_time), "n": run.get("n"),
@@ -51,3 +51,10 @@ def orienter_runs(db_path) -> list:
     """:func:`orienter_rows` of the store at ``db_path``, opened read-only."""
     with ResultStore(db_path, readonly=True) as store:
         return orienter_rows(store.runs(), store.instances())
+
+
+def _case_name(params: dict) -> str:
+    """The base mesh or shape, with a subdivision's face factor (``pymeshlab/bunny ×16``)."""
+    name = params.get("mesh") or params.get("shape") or ""
+    levels = int(params.get("subdivide") or 0)
+    return f"{name} ×{4 ** levels}" if levels else name
