@@ -34,11 +34,10 @@ no sign symmetry; the lexicographically smallest minimizer is chosen without any
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
-from solvers.base import SolverSkipped, check_budget, check_run
+from solvers.base import Deadline, SolverSkipped, check_budget, check_run
 from solvers.component import display_label
 from solvers.problem import IsingProblem
 from solvers.result import SOLVER_STATUSES, Result
@@ -277,7 +276,7 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
     Returns
     -------
     Result
-        ``energy`` is recomputed from ``problem``; ``wall_time`` is measured around ``solve``.
+        ``energy`` is recomputed from ``problem``; ``wall_time`` is measured around ``solve`` on :attr:`Deadline.clock <solvers.base.Deadline>` (the clock of the solver's trace).
     """
     name = display_label(solver)
     time_limit, reason = check_run(solver, problem, time_limit)
@@ -286,20 +285,21 @@ def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed:
         if not catch_errors:
             raise SolverSkipped(f"solver {name!r} skipped the problem: {reason}")
         return _no_spins("skipped", 0.0, name, {"reason": reason, "budget": budget})
-    start = time.perf_counter()
+    clock = Deadline.clock  # the solver's clock, so that its trace and the wall time share one time line
+    start = clock()
     try:
         extra = {"budget": budget} if budget == "time" else {}
         claimed = solver.solve(problem, time_limit=time_limit, seed=seed, **extra)
     except Exception as exc:
         if not catch_errors:
             raise
-        wall_time = time.perf_counter() - start
+        wall_time = clock() - start
         info = {"error": f"{type(exc).__name__}: {exc}", "budget": budget}
         over = overrun_seconds(wall_time, time_limit)
         if over is not None:
             info["overrun_seconds"] = over
         return _no_spins("error", wall_time, name, info)
-    wall_time = time.perf_counter() - start
+    wall_time = clock() - start
     result = checked_result(problem, claimed, wall_time=wall_time, time_limit=time_limit, name=name)
     result.info["budget"] = budget  # what the harness asked for, whatever the solver says
     return result

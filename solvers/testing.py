@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import itertools
 import math
-import time
 
 import numpy as np
 
+from solvers.base import Deadline
 from solvers.component import display_label
 from solvers.harness import checked_result, overrun_seconds, overrun_slack, recompute_tolerance, run
 from solvers.problem import IsingProblem
@@ -83,9 +83,10 @@ def enumerate_minimum(problem: IsingProblem) -> tuple[float, int, np.ndarray]:
 
 def _solve(solver, problem, **kwargs):
     """``solver.solve(problem)``, asserting that the harness would keep everything it claims."""
-    start = time.perf_counter()
+    clock = Deadline.clock  # the clock of the solver's trace, as in the harness
+    start = clock()
     result = solver.solve(problem, **kwargs)
-    wall_time = time.perf_counter() - start
+    wall_time = clock() - start
     name = display_label(solver)
     assert result.status in STATUSES, f"{name}: status {result.status!r} is not one of {STATUSES}"
     verdict = checked_result(problem, result, wall_time=wall_time, time_limit=kwargs.get("time_limit"), name=name)
