@@ -321,6 +321,6 @@ def test_progress_is_drawn_on_a_terminal_only_and_erased():
 def test_seed_bounds_agree_with_the_solvers_and_the_campaign():
     from qubo_bench.campaign.spec import INSTANCE_SEED_BOUND
     from qubo_bench.commands import _options
-    from solvers._params import SEED_BOUND
+    from solvers.params import SEED_BOUND
 
     assert _options.SOLVER_SEED_BOUND == SEED_BOUND and _options.INSTANCE_SEED_BOUND == INSTANCE_SEED_BOUND
