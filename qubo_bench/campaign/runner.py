@@ -73,7 +73,8 @@ def _stored_row(task: dict, result: dict, store) -> dict:
     row["params"] = canonical_json(task["key_params"])
     row.update({k: v for k, v in result.items() if k != "environment"})
     if task["kind"] == "solver":  # every solver row says its budget, killed runs and rule skips too
-        row["info"] = {**(row.get("info") or {}), "budget": task.get("budget", "work")}
+        row["budget"] = task.get("budget", "work")
+        row["info"] = {**(row.get("info") or {}), "budget": row["budget"]}
     if result.get("environment"):
         row["environment_id"] = store.record_environment(result["environment"])
     return row
