@@ -7,7 +7,9 @@ Run from the repository root::
         > qubo_bench/campaign/scale-small.toml
 
 The one knob that sizes the grid is ``--sizes`` (the target numbers of spins); ``--budget``
-multiplies every time limit and ``--seeds`` sets the solver seeds. The generator parameters that
+multiplies every time limit and ``--seeds`` sets the solver seeds. Each solver is one entry whose
+time limit, hard limit and time-dependent parameters are rules of the instance's n
+(``qubo_bench/campaign/budgets.py``), so the same solver has one label at every size. The generator parameters that
 give each target n are found here, by generating seed 0 and counting its patches (a few seconds),
 so the TOML holds plain numbers. The printed estimate of the wall time assumes that every run uses
 its whole time limit on one of ``--workers`` cores; runs that end early (spectral, declines) only
@@ -24,11 +26,12 @@ import sys
 from qubo_bench.generators import generate
 from qubo_bench.patches import extract_patches
 
-#: Seconds each solver gets at each target size: the same for every solver of a size.
-TIME_LIMITS = {100: 2.0, 1000: 5.0, 3000: 10.0, 10000: 20.0}
-#: neal's sweeps per read by size: one read must fit several times into the time limit on a dense
-#: n × n problem (a sweep touches every coupling).
-NEAL_SWEEPS = {100: 1000, 1000: 300, 3000: 100, 10000: 30}
+#: Seconds each solver gets on n spins: TIME_PER_SPIN·n clipped to [TIME_MIN, TIME_MAX], the same for
+#: every solver at a given n (2 s at n ≤ 1000, 6 s at 3000, 20 s from 10⁴ on).
+TIME_PER_SPIN, TIME_MIN, TIME_MAX = 2e-3, 2.0, 20.0
+#: neal's sweeps per read, NEAL_SWEEP_WORK/n clipped to [30, 1000]: one read must fit several times
+#: into the time limit on a dense n × n problem (a sweep touches every coupling).
+NEAL_SWEEP_WORK, NEAL_SWEEPS_MIN, NEAL_SWEEPS_MAX = 3e5, 30, 1000
 #: Reads "without end": more than fit in any time limit, so neal and steepest-descent read until the
 #: limit (10⁶ made neal allocate and seed a million reads up front and die at the hard limit).
 UNBOUNDED_READS = 10_000
@@ -36,15 +39,9 @@ UNBOUNDED_READS = 10_000
 ATTACHMENT_PARTS = {100: (8, 4), 1000: (16, 8), 3000: (24, 12), 10000: (32, 16)}
 
 
-def _time_limit(target: int) -> float:
-    """The time limit of the nearest tabulated size (log scale) for sizes not in the table."""
-    nearest = min(TIME_LIMITS, key=lambda size: abs(math.log(size / target)))
-    return TIME_LIMITS[nearest]
-
-
-def _neal_sweeps(target: int) -> int:
-    nearest = min(NEAL_SWEEPS, key=lambda size: abs(math.log(size / target)))
-    return NEAL_SWEEPS[nearest]
+def time_limit(n: int, budget: float = 1.0) -> float:
+    """Seconds at ``n`` spins: what the campaign's ``time_limit`` rule gives (the estimate uses it)."""
+    return budget * min(max(TIME_PER_SPIN * n, TIME_MIN), TIME_MAX)
 
 
 def n_spins(family: str, params: dict) -> int:
@@ -82,33 +79,45 @@ def family_params(target: int) -> list:
     ]
 
 
-def _bucket_edges(sizes: list) -> list:
-    """(min_n, max_n) per size: geometric midpoints between neighbouring sizes, open at the ends."""
-    edges = []
-    for k, size in enumerate(sizes):
-        low = None if k == 0 else int(math.floor(math.sqrt(sizes[k - 1] * size))) + 1
-        high = None if k == len(sizes) - 1 else int(math.floor(math.sqrt(size * sizes[k + 1])))
-        edges.append((low, high))
-    return edges
-
-
 def _cpsat_takes_deterministic_time() -> bool:
     from solvers.registry import get_solver_class
 
     return "deterministic_time" in inspect.signature(get_solver_class("cpsat").__init__).parameters
 
 
-def solver_entries(target: int, time_limit: float) -> list:
-    """(name, params) of every sampling solver at one size, all given ``time_limit`` seconds."""
+def _rule(coefficient: str, lo, hi) -> str:
+    return f'{{ per_n = "{coefficient}", lo = {lo!r}, hi = {hi!r} }}'
+
+
+def time_rule(budget: float = 1.0) -> str:
+    """The ``time_limit`` rule (inline TOML): TIME_PER_SPIN·n in [TIME_MIN, TIME_MAX], times ``budget``."""
+    return _rule(f"{budget * TIME_PER_SPIN:g} * n", budget * TIME_MIN, budget * TIME_MAX)
+
+
+def hard_rule(budget: float = 1.0) -> str:
+    """The ``hard_limit`` rule: :func:`hard_limit` of the time limit, as a rule of its own."""
+    return _rule(f"30 + {2 * budget * TIME_PER_SPIN:g} * n", hard_limit(budget * TIME_MIN),
+                 hard_limit(budget * TIME_MAX))
+
+
+def solver_entries(budget: float = 1.0) -> list:
+    """(name, params) of every sampling solver, one entry each; size-dependent parameters as rules.
+
+    Every parameter that must follow the time limit is a rule of n with the limit's clipping:
+    CP-SAT's deterministic time equals it, tabu's 10 reads take a tenth of it each (milliseconds).
+    """
     cpsat = {"num_workers": 1}
     if _cpsat_takes_deterministic_time():
-        cpsat["deterministic_time"] = time_limit
+        cpsat["deterministic_time"] = time_rule(budget)
     tabu_reads = 10
+    tabu_timeout = _rule(f"{1000 * budget * TIME_PER_SPIN / tabu_reads:g} * n",
+                         max(20, int(1000 * budget * TIME_MIN / tabu_reads)), int(1000 * budget * TIME_MAX / tabu_reads))
     return [
-        ("neal", {"num_reads": UNBOUNDED_READS, "num_sweeps": _neal_sweeps(target)}),
+        ("neal", {"num_reads": UNBOUNDED_READS,
+                  "num_sweeps": _rule(f"{NEAL_SWEEP_WORK:g} * n^-1", NEAL_SWEEPS_MIN, NEAL_SWEEPS_MAX)}),
         ("cpsat", cpsat),
         ("spectral", {"num_vectors": 3, "num_samples": 50, "polish": True}),
-        ("tabu", {"num_reads": tabu_reads, "timeout": max(20, int(1000 * time_limit / tabu_reads))}),
+        ("tabu", {"num_reads": tabu_reads, "timeout": tabu_timeout}),
         ("steepest-descent", {"num_reads": UNBOUNDED_READS}),
         ("rank2", {"restarts": UNBOUNDED_READS}),
     ]
@@ -125,7 +134,11 @@ def _toml_value(value) -> str:
 
 
 def _inline(params: dict) -> str:
-    return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in params.items()) + " }"
+    """Inline TOML table; a value already written as a size rule (``{ per_n = ... }``) goes in as is."""
+    def value(v):
+        return v if isinstance(v, str) and v.startswith("{ per_n") else _toml_value(v)
+
+    return "{ " + ", ".join(f"{k} = {value(v)}" for k, v in params.items()) + " }"
 
 
 def hard_limit(time_limit: float) -> float:
@@ -138,8 +151,8 @@ def estimate(sizes: list, seeds: int, budget: float, workers: int, n_families: i
     expected = worst = 0.0
     for size in sizes:
         runs = n_families * n_solvers * seeds
-        expected += runs * budget * _time_limit(size) / workers
-        worst += runs * hard_limit(budget * _time_limit(size)) / workers
+        expected += runs * time_limit(size, budget) / workers
+        worst += runs * hard_limit(time_limit(size, budget)) / workers
     return expected, worst
 
 
@@ -148,7 +161,7 @@ def campaign_text(sizes: list, *, seeds: int = 3, budget: float = 1.0, name: str
     sizes = sorted(int(s) for s in sizes)
     instances = [(size, family, params) for size in sizes for family, params in family_params(size)]
     n_families = len(family_params(sizes[0]))
-    expected, worst = estimate(sizes, seeds, budget, workers, n_families, 5)
+    expected, worst = estimate(sizes, seeds, budget, workers, n_families, len(solver_entries(budget)))
     command = f"python benchmarks/make_scale_campaign.py --sizes {','.join(map(str, sizes))}"
     if seeds != 3:
         command += f" --seeds {seeds}"
@@ -162,10 +175,11 @@ def campaign_text(sizes: list, *, seeds: int = 3, budget: float = 1.0, name: str
         "# (edit that script, not this file).",
         "#",
         "# Six families at n ≈ " + ", ".join(str(s) for s in sizes) + " spins, one instance each (generator seed 0),",
-        f"# {seeds} solver seeds, every built-in solver with the same time limit at each size. Solver",
-        "# entries are per size (min_n / max_n route each instance to its size's entry; the other",
-        "# entries' rows are stored as skipped by rule); labels are NAME@SIZE and the scale report",
-        "# groups them by solver name. Anytime traces are stored with every run.",
+        f"# {seeds} solver seeds, every built-in solver with the same time limit at each n: one entry per",
+        f"# solver whose limits and size-dependent parameters are rules of n (time_limit = "
+        f"{budget * TIME_PER_SPIN:g}·n clipped",
+        f"# to [{budget * TIME_MIN:g}, {budget * TIME_MAX:g}] s; docs/campaigns.md, \"Budgets that depend on n\"). "
+        "Anytime traces are stored with every run.",
         f"# Estimated wall time on {workers} cores: {expected / 60:.0f} min if every run uses its whole",
         f"# time limit (spectral and declines end earlier), at most {worst / 60:.0f} min if every run hit",
         "# its hard limit; plus the instances' assembly.",
@@ -187,20 +201,15 @@ def campaign_text(sizes: list, *, seeds: int = 3, budget: float = 1.0, name: str
         "",
         "[[solvers]]",
         'name = "exhaustive"      # declines above its max_n (36) through skip(), with the reason',
+        'label = "exhaustive"',
         "params = { num_threads = 1 }",
         "repetitions = 1",
-        f"time_limit = {budget * _time_limit(sizes[0])!r}",
+        f"time_limit = {budget * TIME_MIN!r}",
         "",
     ]
-    for size, (low, high) in zip(sizes, _bucket_edges(sizes)):
-        limit = budget * _time_limit(size)
-        for solver, params in solver_entries(size, limit):
-            lines += ["[[solvers]]", f'name = "{solver}"', f'label = "{solver}@{size}"', f"params = {_inline(params)}"]
-            if low is not None:
-                lines.append(f"min_n = {low}")
-            if high is not None:
-                lines.append(f"max_n = {high}")
-            lines += [f"time_limit = {limit!r}", f"hard_limit = {hard_limit(limit)!r}", ""]
+    for solver, params in solver_entries(budget):
+        lines += ["[[solvers]]", f'name = "{solver}"', f'label = "{solver}"', f"params = {_inline(params)}",
+                  f"time_limit = {time_rule(budget)}", f"hard_limit = {hard_rule(budget)}", ""]
     return "\n".join(lines).rstrip() + "\n"
 
 

@@ -47,7 +47,7 @@ def test_good_campaign_expands_grids_and_seeds():
     assert instant.seeds == (7,) and instant.hard_limit == 9.5
     # Run keys see every parameter, defaults included.
     assert instant.key_params == {"delay": 0.0} and descent.key_params == {"restarts": 1}
-    assert descent.skip_reason(n=5, family="random_ising", dim=None) == "n = 5 > max_n = 4"
+    assert descent.skip_reason(n=5, family="random_ising", dim=None) == "n above max_n = 4"
     assert descent.skip_reason(n=4, family="random_ising", dim=None) is None
 
 

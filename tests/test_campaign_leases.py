@@ -93,11 +93,11 @@ def start_runner():
 
 def _summary(stderr: bytes) -> dict:
     text = stderr.decode()
-    match = re.search(r"(\d+) runs \((\d+) already in .*?, (\d+) skipped by rules(?:, (\d+) being run by another "
+    match = re.search(r"(\d+) runs \((\d+) already in [^,]*?(?:, (\d+) being run by another "
                       r"runner on .*?)?, (\d+) run now by this process", text)
     assert match, text
-    total, done, skipped, others, ran = (int(g or 0) for g in match.groups())
-    return {"total": total, "done": done, "skipped": skipped, "others": others, "ran": ran}
+    total, done, others, ran = (int(g or 0) for g in match.groups())
+    return {"total": total, "done": done, "others": others, "ran": ran}
 
 
 def test_two_concurrent_runners_run_every_run_exactly_once(tmp_path, start_runner):
@@ -122,7 +122,7 @@ def test_two_concurrent_runners_run_every_run_exactly_once(tmp_path, start_runne
     assert sum(s["ran"] for s in summaries) == TOTAL
     assert all(s["ran"] >= 1 for s in summaries)
     for s in summaries:
-        assert s["total"] == TOTAL == s["done"] + s["skipped"] + s["others"] + s["ran"]
+        assert s["total"] == TOTAL == s["done"] + s["others"] + s["ran"]
     with ResultStore(db, readonly=True) as store:
         assert store.leases() == []
 

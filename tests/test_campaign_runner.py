@@ -65,8 +65,8 @@ def _by_solver(runs):
 
 def test_campaign_completes_despite_faults(faults_db):
     _, _, outcome, runs = faults_db
-    assert outcome.total == 12 and outcome.ran == 9 and outcome.skipped == 3
-    assert len(runs) == 12 and len({r["run_key"] for r in runs}) == 12
+    assert outcome.total == 9 and outcome.ran == 9 and outcome.not_applicable == 3
+    assert len(runs) == 9 and len({r["run_key"] for r in runs}) == 9
     assert outcome.statuses == {"ok": 5, "timeout": 1, "error": 3}
 
 
@@ -110,10 +110,13 @@ def test_setup_limit_bounds_start_up_and_warm_up():
     assert result["status"] == "timeout" and "warm-up exceeded the setup limit 3 s" in result["message"]
 
 
-def test_skip_rules_are_recorded_with_reasons(faults_db):
-    skipped = [r for r in faults_db[3] if r["status"] == "skipped"]
-    assert sorted(r["solver"] for r in skipped) == ["dying", "hanging", "slow-warmup"]
-    assert {r["message"] for r in skipped} == {"n = 6 > max_n = 3"}
+def test_skip_rules_are_applied_at_plan_time_and_said_once(faults_db):
+    _, _, outcome, runs = faults_db
+    # No row for a run the campaign's rules exclude: the n = 6 instance has no run of the max_n = 3 solvers.
+    assert not [r for r in runs if r["status"] == "skipped"]
+    assert sorted(r["solver"] for r in runs if r["n"] == 6) == ["crashing", "descent", "descent"]
+    assert outcome.not_applicable_text == ("3 runs excluded by the campaign's rules (dying: n above max_n = 3 ×1; "
+                                           "hanging: n above max_n = 3 ×1; slow-warmup: n above max_n = 3 ×1)")
 
 
 def test_rows_carry_results_and_environment(faults_db):
@@ -145,20 +148,20 @@ def test_resume_runs_nothing_twice(faults_db, tmp_path):
     db, campaign, _, runs = faults_db
     with ResultStore(db) as store:
         outcome = run_campaign(campaign, store, LocalExecutor(1), progress=False)
-        assert outcome.already_done == 12 and outcome.ran == 0 and outcome.skipped == 0
-        assert store.count_runs() == 12
+        assert outcome.already_done == 9 and outcome.ran == 0 and outcome.not_applicable == 3
+        assert store.count_runs() == 9
     # One more seed: only the new runs happen.
     bigger = parse_campaign(CAMPAIGN.replace("repetitions = 2", "repetitions = 3"), path="faults.toml")
     with ResultStore(db) as store:
         outcome = run_campaign(bigger, store, LocalExecutor(1), progress=False)
-        assert outcome.already_done == 12 and outcome.ran == 2
-        assert store.count_runs() == 14
+        assert outcome.already_done == 9 and outcome.ran == 2
+        assert store.count_runs() == 11
 
 
 def test_export_csv_and_json(faults_db, tmp_path, capsys):
     db = faults_db[0]
     out = tmp_path / "runs.csv"
-    assert export_results(db, "csv", out) >= 12
+    assert export_results(db, "csv", out) >= 9
     with open(out, newline="") as handle:
         rows = list(csv.DictReader(handle))
     assert tuple(rows[0]) == EXPORT_COLUMNS

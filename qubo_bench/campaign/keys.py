@@ -13,7 +13,7 @@ import json
 
 import numpy as np
 
-__all__ = ["canonical_json", "geometry_hash", "instance_key", "run_key"]
+__all__ = ["canonical_json", "geometry_hash", "instance_key", "run_key", "solver_key_params"]
 
 _KEY_VERSION = "qubo-bench-instance-v1"
 
@@ -21,6 +21,14 @@ _KEY_VERSION = "qubo-bench-instance-v1"
 def canonical_json(value) -> str:
     """JSON with sorted keys and no spaces: the canonical text hashed into keys."""
     return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+
+
+def solver_key_params(solver, params: dict) -> dict:
+    """Every parameter of a built solver with its value, defaults included when it reports them
+    (``get_params``), as plain JSON values: what goes into run keys, so that spelling out a default
+    changes nothing."""
+    get_params = getattr(solver, "get_params", None)
+    return json.loads(canonical_json(get_params() if callable(get_params) else params))
 
 
 def geometry_hash(instance) -> str:

@@ -1,28 +1,70 @@
-"""Planning: every run a campaign defines, over its prepared instances, and why a run is skipped.
+"""Planning: every run a campaign defines over its prepared instances, and the runs its rules exclude.
 
-One task per (instance, solver or orienter, seed); a task's ``run_key``
-(:func:`~qubo_bench.campaign.keys.run_key`) is what the store knows it by. Skip rules
+One task per (instance, solver or orienter, seed) that applies; a task's ``run_key``
+(:func:`~qubo_bench.campaign.keys.run_key`) is what the store knows it by, and it carries the
+entry's budget resolved at the instance's n (:mod:`qubo_bench.campaign.budgets`): the limits and
+parameters the run gets, which are the ones stored with it. Skip rules known before running
 (``max_n``, ``min_n``, ``families``, ``dims``, an orienter on a bare QUBO or on a dimension it
-does not take) give a reason instead of a run.
+does not take) exclude a run here: it is counted once per rule in :attr:`Plan.not_applicable`,
+never stored.
 """
 
 from __future__ import annotations
 
+from collections import Counter
+from dataclasses import dataclass, field
+
 from qubo_bench.campaign.factory import build_solver
-from qubo_bench.campaign.keys import run_key
+from qubo_bench.campaign.keys import run_key, solver_key_params
 from qubo_bench.campaign.spec import Campaign
 
-__all__ = ["plan_runs"]
+__all__ = ["Plan", "plan_runs"]
+
+
+@dataclass
+class Plan:
+    """The runs of a campaign.
+
+    Attributes
+    ----------
+    tasks : list of dict
+        One per run that applies, in campaign order (instances outer, solvers, seeds inner).
+    not_applicable : collections.Counter
+        ``(solver label, rule) -> runs`` excluded by the campaign's rules before running.
+    """
+
+    tasks: list = field(default_factory=list)
+    not_applicable: Counter = field(default_factory=Counter)
+
+    def describe_not_applicable(self) -> str:
+        """``"3 runs excluded by the campaign's rules (hanging: n above max_n = 3 ×1, ...)"``, or ""."""
+        if not self.not_applicable:
+            return ""
+        parts = [f"{label}: {rule} ×{count}" for (label, rule), count in sorted(self.not_applicable.items())]
+        return f"{sum(self.not_applicable.values())} runs excluded by the campaign's rules ({'; '.join(parts)})"
 
 
 def _orienter_dims(spec) -> tuple | None:
     return getattr(build_solver(spec.kind, spec.name, spec.params), "dims", None)
 
 
-def plan_runs(campaign: Campaign, prepared: list) -> list:
-    """Every run the campaign defines, as ``(task, skip_reason)`` pairs (reason None: it runs)."""
+def _run_settings(spec, n: int, cache: dict) -> tuple:
+    """(params, key_params, time_limit, hard_limit) of ``spec`` on ``n`` variables."""
+    if not spec.budget:
+        return spec.params, spec.key_params, spec.time_limit, spec.hard_limit
+    settings = spec.at_n(n)
+    key = (spec.label, n)
+    if key not in cache:
+        solver = build_solver(spec.kind, spec.name, settings["params"])
+        cache[key] = solver_key_params(solver, settings["params"])
+    return settings["params"], cache[key], settings["time_limit"], settings["hard_limit"]
+
+
+def plan_runs(campaign: Campaign, prepared: list) -> Plan:
+    """Every run of ``campaign`` on the ``prepared`` instances that its rules let through."""
     orienter_dims = {s.label: _orienter_dims(s) for s in campaign.solvers if s.kind == "orienter"}
-    plan = []
+    plan = Plan()
+    key_params_cache = {}
     for inst in prepared:
         for spec in campaign.solvers:
             reason = spec.skip_reason(n=inst.n, family=inst.spec.family, dim=inst.dim)
@@ -31,10 +73,14 @@ def plan_runs(campaign: Campaign, prepared: list) -> list:
                 if inst.instance is None:
                     reason = "orienters need geometry"
                 elif dims is not None and inst.dim not in dims:
-                    reason = f"the orienter takes dimension {list(dims)}, not {inst.dim}"
+                    reason = f"the orienter takes dimension {list(dims)}"
+            if reason is not None:
+                plan.not_applicable[(spec.label, reason)] += len(spec.seeds)
+                continue
+            params, key_params, time_limit, hard_limit = _run_settings(spec, inst.n, key_params_cache)
             for seed in spec.seeds:
-                task = {
-                    "run_key": run_key(inst.key, spec.kind, spec.name, spec.key_params, seed, spec.time_limit),
+                plan.tasks.append({
+                    "run_key": run_key(inst.key, spec.kind, spec.name, key_params, seed, time_limit),
                     "campaign": campaign.name,
                     "instance_key": inst.key,
                     "instance": inst.spec.label,
@@ -44,12 +90,11 @@ def plan_runs(campaign: Campaign, prepared: list) -> list:
                     "kind": spec.kind,
                     "solver": spec.label,
                     "solver_name": spec.name,
-                    "params": spec.params,
-                    "key_params": spec.key_params,
+                    "params": params,
+                    "key_params": key_params,
                     "seed": seed,
-                    "time_limit": spec.time_limit,
-                    "hard_limit": spec.hard_limit,
+                    "time_limit": time_limit,
+                    "hard_limit": hard_limit,
                     "warmup": campaign.warmup,
-                }
-                plan.append((task, reason))
+                })
     return plan

@@ -1,8 +1,8 @@
 """The campaign runner: prepare the instances, plan the runs, run the missing ones, store every row.
 
 :func:`run_campaign` prepares the instances (:mod:`~qubo_bench.campaign.prepared`), skips the runs
-already in the store (resume) and the runs excluded by skip rules (recorded as ``skipped`` with the
-reason, :mod:`~qubo_bench.campaign.plan`), hands the rest to an executor
+already in the store (resume) and the runs excluded by skip rules (counted per rule, never stored:
+:mod:`~qubo_bench.campaign.plan`), hands the rest to an executor
 (:mod:`qubo_bench.campaign.executors`, each run in a :class:`~qubo_bench.campaign.sandbox.Sandbox`)
 and stores every row as it arrives. The executor claims each run in the store (a lease) just before
 it starts it, so several runners on one store split the plan and none runs a run twice.
@@ -31,12 +31,15 @@ class CampaignOutcome:
     Attributes
     ----------
     total : int
-        Distinct runs the campaign defines (two entries that build the same content are one).
+        Distinct runs the campaign defines on its instances (two entries that build the same
+        content are one), the runs its rules exclude left out.
     already_done : int
         Runs found in the store and not run again (resume), including those another runner on
         the same store finished while this one ran.
-    skipped : int
-        Runs excluded by skip rules in this session (stored as ``skipped``).
+    not_applicable : int
+        Runs excluded by the campaign's skip rules before running (not stored).
+    not_applicable_text : str
+        The same, per solver and rule, said once (:meth:`~qubo_bench.campaign.plan.Plan.describe_not_applicable`).
     ran : int
         Runs executed by this process in this session.
     by_others : int
@@ -55,7 +58,8 @@ class CampaignOutcome:
 
     total: int = 0
     already_done: int = 0
-    skipped: int = 0
+    not_applicable: int = 0
+    not_applicable_text: str = ""
     ran: int = 0
     by_others: int = 0
     statuses: dict = None
@@ -112,21 +116,17 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
     prepare_time = time.monotonic() - began
     plan = plan_runs(campaign, prepared)
     done = store.finished_run_keys()
-    run_keys = {task["run_key"]: task["solver"] for task, _ in plan}
-    outcome = CampaignOutcome(total=len(run_keys), statuses={}, prepare_time=prepare_time, run_keys=run_keys)
+    run_keys = {task["run_key"]: task["solver"] for task in plan.tasks}
+    outcome = CampaignOutcome(total=len(run_keys), statuses={}, prepare_time=prepare_time, run_keys=run_keys,
+                              not_applicable=sum(plan.not_applicable.values()),
+                              not_applicable_text=plan.describe_not_applicable())
     tasks = []
     seen = set()
-    for task, reason in plan:
+    for task in plan.tasks:
         if task["run_key"] in done or task["run_key"] in seen:
             outcome.already_done += task["run_key"] in done
             continue
         seen.add(task["run_key"])
-        if reason is not None:
-            if store.record_run(_stored_row(task, {"status": "skipped", "message": reason}, store)):
-                outcome.skipped += 1
-            else:  # another runner stored it meanwhile
-                outcome.already_done += 1
-            continue
         tasks.append(task)
     # Largest instances first (the longest runs, as far as n tells), so the campaign does not end
     # with one worker busy and the others idle; runs of an instance stay together (payload cache).

@@ -10,16 +10,16 @@ and the key.
 from __future__ import annotations
 
 import glob
-import json
 import math
 import os
 import sys
 from importlib import resources
 
+from qubo_bench.campaign.budgets import is_size_rule, parse_size_rule
 from qubo_bench.campaign.grid import expand_grid
-from qubo_bench.campaign.keys import canonical_json
+from qubo_bench.campaign.keys import canonical_json, solver_key_params
 from qubo_bench.campaign.spec import (INSTANCE_SEED_BOUND, RANDOM_ISING, SOLVER_SEED_BOUND, Campaign, InstanceSpec,
-                                      SolverSpec)
+                                      SolverSpec, default_hard_limit, resolve_budget)
 from qubo_bench.campaign.toml_locations import ErrorContext
 from qubo_bench.errors import InputError
 
@@ -198,13 +198,20 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
     for index, entry in enumerate(entries):
         if not isinstance(entry, dict):
             raise ctx.error(f"each [[{table}]] entry must be a table", table, index)
+        budget, entry = _size_rules(ctx, entry, table, index)
         _check_table(ctx, entry, _SOLVER_KEYS, table, index)
         if "name" not in entry:
             raise ctx.error("missing required key 'name'", table, index)
         seeds = _seeds(ctx, entry, defaults["seeds"], table, index)
-        time_limit = float(entry.get("time_limit", defaults["time_limit"]))
-        hard_limit = float(entry.get("hard_limit", defaults["hard_limit"] or 2.0 * time_limit + 10.0))
-        if hard_limit < time_limit:
+        time_limit = hard_limit = None
+        if "time_limit" not in budget:
+            time_limit = float(entry.get("time_limit", defaults["time_limit"]))
+        if "hard_limit" not in budget:
+            if "hard_limit" in entry or defaults["hard_limit"]:
+                hard_limit = float(entry.get("hard_limit", defaults["hard_limit"]))
+            elif time_limit is not None:
+                hard_limit = default_hard_limit(time_limit)
+        if time_limit is not None and hard_limit is not None and hard_limit < time_limit:
             raise ctx.error(f"hard_limit {hard_limit} is below time_limit {time_limit}", table, index, "hard_limit")
         families = tuple(entry["families"]) if "families" in entry else None
         if families is not None and (not families or not all(isinstance(f, str) for f in families)):
@@ -223,8 +230,9 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
             except (InputError, ValueError, TypeError) as exc:
                 key = "params" if ("parameter" in str(exc) and params) else "name"
                 raise ctx.error(str(exc), table, index, key) from None
-            get_params = getattr(solver, "get_params", None)
-            key_params = json.loads(canonical_json(get_params() if callable(get_params) else params))
+            if budget:
+                _check_size_rules(ctx, kind, entry["name"], params, budget, time_limit, hard_limit, table, index)
+            key_params = solver_key_params(solver, params)
             if len(points) == 1 and "label" in entry:
                 label = entry["label"]
             elif isinstance(getattr(solver, "label", None), str) and solver.label:
@@ -232,8 +240,62 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
             else:
                 label = format_label(entry["name"], params)
             specs.append(SolverSpec(kind, entry["name"], params, label, key_params, seeds, time_limit, hard_limit,
-                                    entry.get("max_n"), entry.get("min_n"), families, dims))
+                                    entry.get("max_n"), entry.get("min_n"), families, dims, budget))
     return specs
+
+
+def _size_rules(ctx, entry: dict, table, index) -> tuple:
+    """The entry's size-dependent values (``{key: SizeRule}``), and the entry without them.
+
+    ``time_limit`` and ``hard_limit`` are size-dependent when written as a rule string or a
+    ``{per_n = ...}`` table; a parameter in ``params`` when written as a ``{per_n = ...}`` table.
+    """
+    budget = {}
+    rest = dict(entry)
+    for key in ("time_limit", "hard_limit"):
+        if isinstance(entry.get(key), (str, dict)):
+            budget[key] = _size_rule(ctx, rest.pop(key), table, index, key, limit=True)
+    params = entry.get("params")
+    if isinstance(params, dict) and any(is_size_rule(v) for v in params.values()):
+        rest["params"] = {}
+        for name, value in params.items():
+            if is_size_rule(value):
+                budget[name] = _size_rule(ctx, value, table, index, f"params.{name}", limit=False)
+            else:
+                rest["params"][name] = value
+    for name, values in entry.get("grid", {}).items() if isinstance(entry.get("grid"), dict) else ():
+        if isinstance(values, list) and any(is_size_rule(v) for v in values):
+            raise ctx.error("a grid takes fixed values; give a size-dependent value in params", table, index,
+                            f"grid.{name}")
+    return budget, rest
+
+
+def _size_rule(ctx, value, table, index, key, *, limit: bool):
+    try:
+        return parse_size_rule(value, limit=limit)
+    except ValueError as exc:
+        raise ctx.error(str(exc), table, index, key) from None
+
+
+def _check_size_rules(ctx, kind, name, params, budget, time_limit, hard_limit, table, index) -> None:
+    """Every size-dependent value at the sizes that matter: positive limits, parameters the solver takes."""
+    from qubo_bench.campaign.factory import build_solver
+
+    sizes = sorted({n for rule in budget.values() for n in rule.sample_sizes()})
+    for n in sizes:
+        resolved = resolve_budget(budget, params, time_limit, hard_limit, n)
+        for key in ("time_limit", "hard_limit"):
+            if key in budget and not resolved[key] > 0:
+                raise ctx.error(f"{budget[key].describe()} gives {resolved[key]!r} s at n = {n}: a limit must be "
+                                "positive (clip it with lo)", table, index, key)
+        if resolved["hard_limit"] < resolved["time_limit"]:
+            raise ctx.error(f"hard_limit {resolved['hard_limit']:g} is below time_limit {resolved['time_limit']:g} "
+                            f"at n = {n}", table, index, "hard_limit" if "hard_limit" in budget else "time_limit")
+        try:
+            build_solver(kind, name, resolved["params"])
+        except (InputError, ValueError, TypeError) as exc:
+            bad = next((k for k in budget if k not in ("time_limit", "hard_limit")), None)
+            raise ctx.error(f"at n = {n}: {exc}", table, index, f"params.{bad}" if bad else "params") from None
 
 
 def _check_family_filters(ctx, data: dict, instances: list) -> None:

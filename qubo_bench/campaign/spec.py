@@ -8,13 +8,44 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Campaign", "InstanceSpec", "SolverSpec", "RANDOM_ISING", "INSTANCE_SEED_BOUND", "SOLVER_SEED_BOUND"]
+__all__ = ["Campaign", "InstanceSpec", "SolverSpec", "RANDOM_ISING", "INSTANCE_SEED_BOUND", "SOLVER_SEED_BOUND",
+           "default_hard_limit", "resolve_budget"]
 
 #: Built-in synthetic family: random dense Ising problems without geometry (for solver tests).
 RANDOM_ISING = "random_ising"
 #: Seeds are stored as SQLite integers (signed 64 bits); solvers take seeds below 2**32.
 INSTANCE_SEED_BOUND = 2**63
 SOLVER_SEED_BOUND = 2**32
+
+
+def default_hard_limit(time_limit: float) -> float:
+    """The hard limit of an entry that gives none (nor does the campaign): twice the limit plus 10 s."""
+    return 2.0 * time_limit + 10.0
+
+
+def resolve_budget(budget: dict, params: dict, time_limit, hard_limit, n: int) -> dict:
+    """An entry's limits and parameters at ``n`` variables.
+
+    Parameters
+    ----------
+    budget : dict
+        ``{key: SizeRule}``: ``time_limit``, ``hard_limit`` or parameter names.
+    params : dict
+        The fixed parameters.
+    time_limit, hard_limit : float or None
+        The fixed limits (None where ``budget`` gives them; a missing hard limit is
+        :func:`default_hard_limit` of the time limit).
+
+    Returns
+    -------
+    dict
+        ``{"params": ..., "time_limit": float, "hard_limit": float}``.
+    """
+    resolved = dict(params)
+    resolved.update({k: rule.at(n) for k, rule in budget.items() if k not in ("time_limit", "hard_limit")})
+    limit = budget["time_limit"].at(n) if "time_limit" in budget else time_limit
+    hard = budget["hard_limit"].at(n) if "hard_limit" in budget else hard_limit
+    return {"params": resolved, "time_limit": limit, "hard_limit": default_hard_limit(limit) if hard is None else hard}
 
 
 @dataclass(frozen=True)
@@ -58,14 +89,20 @@ class SolverSpec:
         (``get_params``): what goes into run keys, so that spelling out a default changes nothing.
     seeds : tuple of int
         One run per seed.
-    time_limit : float
-        Seconds given to the solver (it should stop by itself).
-    hard_limit : float
-        Wall-clock seconds after which the run's process is killed (status ``timeout``).
+    time_limit : float or None
+        Seconds given to the solver (it should stop by itself); None when ``budget`` gives it.
+    hard_limit : float or None
+        Wall-clock seconds after which the run's process is killed (status ``timeout``); None when
+        ``budget`` gives it or it follows a size-dependent time limit.
     max_n, min_n : int or None
         Skip rules on the number of variables.
     families, dims : tuple or None
         Skip rules: run only on these families / dimensions.
+    budget : dict
+        The size-dependent values, ``{key: SizeRule}`` (``time_limit``, ``hard_limit`` or
+        parameter names; :mod:`qubo_bench.campaign.budgets`), resolved per instance by :meth:`at_n`.
+        ``params`` and ``key_params`` hold the fixed parameters only, and ``label`` names the
+        solver without its budget.
     """
 
     kind: str
@@ -80,17 +117,23 @@ class SolverSpec:
     min_n: int | None = None
     families: tuple | None = None
     dims: tuple | None = None
+    budget: dict = field(default_factory=dict)
+
+    def at_n(self, n: int) -> dict:
+        """``{"params", "time_limit", "hard_limit"}`` of a run on ``n`` variables."""
+        return resolve_budget(self.budget, self.params, self.time_limit, self.hard_limit, n)
 
     def skip_reason(self, *, n: int, family: str, dim: int | None) -> str | None:
-        """Why this solver does not run on an instance, or None when it does."""
+        """Why this solver does not run on an instance (the rule, the same for every instance it
+        excludes), or None when it does."""
         if self.max_n is not None and n > self.max_n:
-            return f"n = {n} > max_n = {self.max_n}"
+            return f"n above max_n = {self.max_n}"
         if self.min_n is not None and n < self.min_n:
-            return f"n = {n} < min_n = {self.min_n}"
+            return f"n below min_n = {self.min_n}"
         if self.families is not None and family not in self.families:
-            return f"family {family} not in {list(self.families)}"
+            return f"family not in {list(self.families)}"
         if self.dims is not None and dim not in self.dims:
-            return f"dimension {dim} not in {list(self.dims)}"
+            return f"dimension not in {list(self.dims)}"
         return None
 
 

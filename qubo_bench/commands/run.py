@@ -94,9 +94,9 @@ def run(args) -> int:
         read = scoring.read_scored(store, references=campaign.references, labels=outcome.run_keys)
     statuses = ", ".join(f"{k} {v}" for k, v in sorted(outcome.statuses.items())) or "none"
     others = f", {outcome.by_others} being run by another runner on {args.db}" if outcome.by_others else ""
-    line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}, "
-            f"{outcome.skipped} skipped by rules{others}, {outcome.ran} run now by this process: {statuses}) "
-            f"in {outcome.elapsed:.1f} s")
+    line = (f"campaign {campaign.name!r}: {outcome.total} runs ({outcome.already_done} already in {args.db}"
+            f"{others}, {outcome.ran} run now by this process: {statuses}) in {outcome.elapsed:.1f} s"
+            + (f"; {outcome.not_applicable_text}, not stored" if outcome.not_applicable else ""))
     if args.quiet:
         print(line, file=sys.stderr)
         return 0
