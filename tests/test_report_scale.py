@@ -16,7 +16,7 @@ SCALE = 100.0  # energy scale of every synthetic instance
 
 def _run(**fields):
     base = dict(status="ok", energy=1.0, wall_time=1.0, trace=[], reference_energy=1.0, energy_scale=SCALE,
-                n=100, solver_name="neal", campaign="scale", kind="solver", instance_key="a", family="f",
+                n=100, solver="neal", campaign="scale", kind="solver", instance_key="a", family="f",
                 gap=0.0, message=None)
     base.update(fields)
     return base
@@ -63,18 +63,19 @@ def test_rule_skips_are_left_out_and_declines_kept():
 
 
 def test_curve_steps_at_each_arrival_and_counts_failures_in_the_denominator():
-    runs = [_run(solver_name="neal", trace=[(t, 1.0)], wall_time=t + 0.5) for t in (0.5, 1.0, 2.0)]
-    runs.append(_run(solver_name="neal", energy=3.0, trace=[(0.1, 3.0)], wall_time=4.0))  # never
-    runs += [_run(solver_name="tabu", trace=[(0.25, 1.0)], wall_time=0.3),
-             _run(solver_name="tabu", status="skipped", energy=None, message="declined")]
-    runs.append(_run(solver_name="neal", n=1000, trace=[(9.0, 1.0)]))  # another size
+    runs = [_run(solver="neal", trace=[(t, 1.0)], wall_time=t + 0.5) for t in (0.5, 1.0, 2.0)]
+    runs.append(_run(solver="neal", energy=3.0, trace=[(0.1, 3.0)], wall_time=4.0))  # never
+    runs += [_run(solver="tabu", trace=[(0.25, 1.0)], wall_time=0.3),
+             _run(solver="tabu", status="skipped", energy=None, message="declined")]
+    runs.append(_run(solver="neal", n=1000, trace=[(9.0, 1.0)]))  # another size
     curve = scale.time_to_target_curve(runs, 100, 0.0)
     by_label = {s.label: s for s in curve.series}
-    assert set(by_label) == {"neal (4 runs)", "tabu (2 runs)"}
-    neal = by_label["neal (4 runs)"]
+    assert set(by_label) == {"neal", "tabu"}
+    assert curve.title == "n ≈ 100 (1 instances, 6 runs)"
+    neal = by_label["neal"]
     assert list(neal.x[1:-1]) == [0.5, 1.0, 2.0] and list(neal.y) == [0.0, 0.25, 0.5, 0.75, 0.75]
     assert neal.x[0] < 0.25 and neal.x[-1] >= 4.0  # from before the first arrival to after the last run
-    tabu = by_label["tabu (2 runs)"]
+    tabu = by_label["tabu"]
     assert list(tabu.y) == [0.0, 0.5, 0.5]
     assert curve.name == "time_to_target_n100_best"
     assert scale.time_to_target_curve(runs, 100, 0.01).name == "time_to_target_n100_1pct"
@@ -85,8 +86,8 @@ def test_best_energy_rows_and_winner():
     for seed, (e_neal, e_tabu, e_spec) in enumerate([(1.0, 1.0, 1.2), (1.0, 1.3, 1.2), (1.1, 1.0, 1.2)]):
         for solver, energy, t in (("neal", e_neal, 2.0), ("tabu", e_tabu, 1.0), ("spectral", e_spec, 0.1)):
             gap = (energy - 1.0) / 1.0
-            runs.append(_run(solver_name=solver, energy=energy, gap=gap, trace=[(t, energy)], seed=seed))
-    runs.append(_run(solver_name="cpsat", status="skipped", energy=None, gap=math.nan, message="too big"))
+            runs.append(_run(solver=solver, energy=energy, gap=gap, trace=[(t, energy)], seed=seed))
+    runs.append(_run(solver="cpsat", status="skipped", energy=None, gap=math.nan, message="too big"))
     rows = {r["solver"]: r for r in scale.best_energy_rows(runs, {})}
     assert rows["neal"]["reached"] == pytest.approx(2 / 3) and rows["tabu"]["reached"] == pytest.approx(2 / 3)
     assert rows["neal"]["median_time_to_best"] == 2.0 and rows["tabu"]["median_time_to_best"] == 1.0
@@ -102,7 +103,8 @@ def test_best_energy_rows_and_winner():
 
 
 def _write_scale_store(path):
-    """Two instances (n = 95 and n = 1010), three solvers, three seeds, traces; one default-campaign run."""
+    """Two instances (n = 95 and n = 1010), three solvers with budgets that follow n (one label each),
+    three seeds, traces; a rule-skip row as older stores hold them."""
     with ResultStore(path) as store:
         env = store.record_environment(environment_info())
         for key, n in (("small", 95), ("large", 1010)):
@@ -116,11 +118,11 @@ def _write_scale_store(path):
                     trace = [] if energy is None else [(0.01 * (seed + 1), energy + 1.0), (0.1 * (seed + 1), energy)]
                     store.record_run(dict(
                         run_key=f"{key}-{solver}-{seed}", campaign="scale-test", instance_key=key, instance=key,
-                        family="soup3d", dim=3, n=n, kind="solver", solver=f"{solver}@{n}", solver_name=solver,
-                        params={}, seed=seed, time_limit=1.0, status=status, message=message, energy=energy,
+                        family="soup3d", dim=3, n=n, kind="solver", solver=solver, solver_name=solver,
+                        params={"sweeps": 10 if n < 100 else 1}, seed=seed, time_limit=n / 100, status=status, message=message, energy=energy,
                         spins=None if energy is None else [1] * n, wall_time=0.5, proven_optimal=False,
                         lower_bound=None, trace=trace, info={}, environment_id=env))
-                # The other size's entry skipped by rule: not a run of this solver at this size.
+                # An older store's row of another size's entry skipped by rule: not a run of this solver.
                 store.record_run(dict(
                     run_key=f"{key}-{solver}-rule", campaign="scale-test", instance_key=key, instance=key,
                     family="soup3d", dim=3, n=n, kind="solver", solver=f"{solver}@other", solver_name=solver,
@@ -135,7 +137,7 @@ def test_report_has_the_scale_sections_only_for_scale_runs(tmp_path):
     written = build_report(db, out, gallery=False)
     readme = open(written["readme"], encoding="utf-8").read()
     assert "## Scale: where the solvers part ways" in readme
-    for name in ("time_to_target_n100_best", "time_to_target_n1000_1pct"):
+    for name in ("time_to_target_best", "time_to_target_1pct"):
         for ext in ("png", "pdf", "csv"):
             assert os.path.isfile(os.path.join(out, "figures", f"{name}.{ext}"))
     with open(os.path.join(out, "tables", "scale_winners.csv"), newline="", encoding="utf-8") as fh:
@@ -166,28 +168,14 @@ def test_report_has_the_scale_sections_only_for_scale_runs(tmp_path):
     assert not any("time_to_target" in p for p in written["figures"])
 
 
-def test_every_campaign_rule_message_is_recognised_as_a_rule_skip():
-    """The report tells routing skips from declines by the campaign's own messages: keep them in step."""
-    from qubo_bench.campaign.spec import SolverSpec
-
-    spec = SolverSpec("solver", "neal", {}, "neal@100", {}, (0,), 1.0, 10.0, max_n=316, min_n=50,
-                      families=("soup3d",), dims=(3,))
-    reasons = [spec.skip_reason(n=1000, family="soup3d", dim=3), spec.skip_reason(n=10, family="soup3d", dim=3),
-               spec.skip_reason(n=100, family="gaps2d", dim=3), spec.skip_reason(n=100, family="soup3d", dim=2)]
-    assert all(reasons) and spec.skip_reason(n=100, family="soup3d", dim=3) is None
-    for reason in reasons:
-        assert scale.is_rule_skip({"status": "skipped", "message": reason}), reason
-    assert not scale.is_rule_skip({"status": "skipped", "message": "exhaustive search refuses n = 100 > max_n = 36"})
-
-
 def test_difficulty_verdicts_count_solvers_that_ran_and_read_the_certificate():
     def runs_of(key, family, solver, energies, **extra):
-        return [_run(instance_key=key, family=family, solver_name=solver, energy=e, reference_energy=1.0,
+        return [_run(instance_key=key, family=family, solver=solver, energy=e, reference_energy=1.0,
                      trace=[(0.5, e)], **extra) for e in energies]
 
     runs = (runs_of("a", "easy", "neal", [1.0, 1.0]) + runs_of("a", "easy", "tabu", [1.0, 1.0])
             + runs_of("a", "easy", "spectral", [2.0, 2.0])
-            + [_run(instance_key="a", family="easy", solver_name="cpsat", status="skipped", energy=None,
+            + [_run(instance_key="a", family="easy", solver="cpsat", status="skipped", energy=None,
                     message="cpsat declines")] * 2
             + runs_of("b", "hard", "neal", [1.0, 3.0]) + runs_of("b", "hard", "tabu", [2.0, 2.0])
             + runs_of("c", "mixed", "neal", [1.0, 2.0]) + runs_of("c", "mixed", "tabu", [2.0, 1.0])

@@ -10,8 +10,8 @@ import os
 from dataclasses import dataclass
 
 from qubo_bench import scoring
-from qubo_bench.report import certificate_tables, curves, tables
-from qubo_bench.report.figures import write_curve
+from qubo_bench.report import certificate_tables, curves, overview, tables
+from qubo_bench.report.figures import write_curve, write_panels
 from qubo_bench.report.writers import short_labels, to_markdown, write_table
 from qubo_bench.values import is_missing
 
@@ -21,9 +21,11 @@ __all__ = ["Results", "load_results", "build_report", "CURVE_FUNCTIONS"]
 @dataclass
 class Results(scoring.ScoredResults):
     """A results store, read and scored (:class:`qubo_bench.scoring.ScoredResults`), with the
-    :func:`scoring.solver_instance_table` rows as ``pairs``."""
+    :func:`scoring.solver_instance_table` rows as ``pairs``, and ``by_size``: whether some solver's
+    budget follows n (:func:`scoring.budget_varies_with_size`), so tables and figures show the size."""
 
     pairs: list = None
+    by_size: bool = False
 
 
 def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
@@ -40,7 +42,8 @@ def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
     """
     read = scoring.read_scored(db, references=references, require_runs=True)
     pairs = scoring.solver_instance_table(read.scored, n_boot=n_boot, seed=seed)
-    return Results(read.runs, read.instances, read.environments, read.scored, read.optima, pairs)
+    return Results(read.runs, read.instances, read.environments, read.scored, read.optima, pairs,
+                   scoring.budget_varies_with_size(read.runs))
 
 
 def assembly_rows(results: Results) -> list:
@@ -58,15 +61,26 @@ def assembly_rows(results: Results) -> list:
     return rows
 
 
-#: The figures of a report: name -> function of :class:`Results` returning a Curve.
+def _performance_profile(results: Results):
+    """One profile over all instances, or one panel per size where the budgets follow n."""
+    if results.by_size:
+        return curves.performance_profiles_by_size(results.pairs)
+    return curves.performance_profile(results.pairs)
+
+
+#: The figures of a report: name -> function of :class:`Results` returning a Curve, or a list of
+#: Curves drawn as the panels of one figure.
 CURVE_FUNCTIONS = {
-    "performance_profile": lambda r: curves.performance_profile(r.pairs),
+    "performance_profile": _performance_profile,
     "tts_vs_n": lambda r: curves.tts_vs_n(r.pairs),
+    "gap_vs_n": lambda r: curves.gap_vs_n(r.pairs),
     "success_vs_n": lambda r: curves.success_vs_n(r.pairs),
     "gap_distribution": lambda r: curves.gap_distribution(r.scored),
     "accuracy_vs_gap": lambda r: curves.accuracy_vs_gap(r.scored),
     "assembly_time_vs_n": lambda r: curves.assembly_time_vs_n(assembly_rows(r)),
 }
+#: Titles of the figures drawn as panels.
+PANEL_TITLES = {"performance_profile": "Performance profiles (TTS99), one per size"}
 
 
 def _summary_lines(results: Results, summary_rows) -> list:
@@ -83,20 +97,6 @@ def _summary_lines(results: Results, summary_rows) -> list:
         f"- Reference optimum proven on {proven} of {len(results.optima)} instances (the rest: best "
         "energy found by any run).",
     ]
-    wrong = {}
-    for row in summary_rows:
-        if not is_missing(row.get("argmin_wrong")):
-            wrong[row["family"]] = row["argmin_wrong"]
-    if wrong:
-        bad = [f"{fam} ({share:.0%})" for fam, share in sorted(wrong.items()) if share > 0]
-        good = [fam for fam, share in sorted(wrong.items()) if share == 0]
-        if bad:
-            lines.append("- The energy optimum itself differs from the truth by more than a global flip on "
-                         "a share of the instances of: " + ", ".join(bad) + ". No solver can fix that: it is "
-                         "the Dirichlet energy's own error (MATH.md §8–§9), not the search's.")
-        if good:
-            lines.append("- argmin E equals the truth (up to a global flip) on every instance of: "
-                         + ", ".join(good) + ".")
     kinds = {run["solver"]: run.get("kind", "solver") for run in results.runs}
     shown = short_labels(kinds)
     by_solver = {}
@@ -126,16 +126,47 @@ def _summary_lines(results: Results, summary_rows) -> list:
     return lines
 
 
-def _figure_section(curves_drawn) -> list:
+def _figure_section(figures) -> list:
+    """``figures``: (name, title, note) of every figure drawn."""
     lines = ["## Figures", ""]
-    for curve in curves_drawn:
-        lines.append(f"**{curve.title}.** {curve.note}")
-        lines.append("")
-        lines.append(f"![{curve.name}](figures/{curve.name}.png)")
-        lines.append("")
-        lines.append(f"[PDF](figures/{curve.name}.pdf) · [data](figures/{curve.name}.csv)")
-        lines.append("")
+    for name, title, note in figures:
+        lines += [f"**{title}.** {note}", "", f"![{name}](figures/{name}.png)", "",
+                  f"[PDF](figures/{name}.pdf) · [data](figures/{name}.csv)", ""]
     return lines
+
+
+def _draw_figures(results: Results, figure_dir) -> tuple:
+    """Draw every figure of :data:`CURVE_FUNCTIONS`; returns (written paths, [(name, title, note)])."""
+    paths, drawn = [], []
+    for name, compute in CURVE_FUNCTIONS.items():
+        curve = compute(results)
+        if isinstance(curve, list):
+            title = PANEL_TITLES.get(name, name)
+            if not curve:
+                continue
+            paths += write_panels(curve, name, title, figure_dir)
+            drawn.append((name, title, curve[0].note))
+        else:
+            paths += write_curve(curve, figure_dir)
+            drawn.append((curve.name, curve.title, curve.note))
+    return paths, drawn
+
+
+def _overview_lines(results: Results, key_figure: str, shown: dict) -> tuple:
+    """The overview section (Markdown lines) and its long-form table."""
+    cells = overview.winner_cells(overview.cell_rows(results.scored))
+    table = overview.overview_table(cells)
+    instance_rows = scoring.instance_table(results.scored, results.instances, results.optima)
+    lines = ["## Overview", "",
+             "Who wins each family at each size, ranked by the share of runs that reach E*, then the median "
+             "time to E* (wall clock), then the median gap; the margin is to the runner-up, in the first of "
+             "these where the two differ ([all numbers](tables/overview.csv)).", ""]
+    if cells:
+        lines += ["<table><tr><td valign=\"top\">", ""] + overview.overview_pivot_lines(cells, shown=shown)
+        lines += ["", f"</td><td valign=\"top\"><img src=\"figures/{key_figure}.png\" width=\"420\" "
+                      f"alt=\"{key_figure}\"></td></tr></table>", ""]
+    lines += ["- " + overview.argmin_line(instance_rows), ""]
+    return lines, table
 
 
 def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=True,
@@ -169,7 +200,8 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     table_dir = os.path.join(out_dir, "tables")
     figure_dir = os.path.join(out_dir, "figures")
 
-    summary = tables.summary(results.scored, results.instances, results.optima, n_boot=n_boot, seed=seed)
+    summary = tables.summary(results.scored, results.instances, results.optima, n_boot=n_boot, seed=seed,
+                             by_size=results.by_size)
     campaign = [tables.campaign_instances(results.instances), tables.campaign_solvers(results.runs),
                 tables.environments(results.environments)]
     detail = [tables.per_instance(results.scored, results.instances, results.optima),
@@ -181,9 +213,13 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     for table in [summary, *extra, *detail, *campaign]:
         written["tables"].extend(write_table(table, table_dir).values())
 
-    curves_drawn = [compute(results) for compute in CURVE_FUNCTIONS.values()]
-    for curve in curves_drawn:
-        written["figures"].extend(write_curve(curve, figure_dir))
+    figure_paths, figures_drawn = _draw_figures(results, figure_dir)
+    written["figures"].extend(figure_paths)
+    # The key figure beside the overview: the gap against n where budgets follow n, else the profile.
+    key_figure = "gap_vs_n" if results.by_size else "performance_profile"
+    shown = short_labels({run["solver"]: None for run in results.runs})
+    overview_lines, overview_table = _overview_lines(results, key_figure, shown)
+    written["tables"].extend(write_table(overview_table, table_dir).values())
 
     gallery_lines = []
     if gallery:
@@ -196,16 +232,18 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
 
     lines = ["# qubo-bench report", "", f"Results store: `{os.path.basename(db)}`. Regenerate with "
              f"`qubo-bench report --db {db} -o {out_dir}`.",
-             "", "## Summary", ""]
+             ""]
+    lines += overview_lines
+    lines += ["## Summary", ""]
     lines += _summary_lines(results, summary.rows)
-    lines += ["", "### Per family and solver", "", to_markdown(summary),
+    lines += ["", "### Per family" + (", size" if results.by_size else "") + " and solver", "", to_markdown(summary),
               "Also as [CSV](tables/summary.csv) and [LaTeX](tables/summary.tex) (booktabs); per instance "
               "in [instances.csv](tables/instances.csv), per instance and solver in "
               "[solver_instance.csv](tables/solver_instance.csv).", ""]
     for table in extra:
         lines += [f"### {table.title}", "", to_markdown(table),
                   f"[CSV](tables/{table.name}.csv) · [LaTeX](tables/{table.name}.tex)", ""]
-    lines += _figure_section(curves_drawn)
+    lines += _figure_section(figures_drawn)
     from qubo_bench.report.scale_section import scale_sections
 
     scale_part = scale_sections(results.scored, results.instances, out_dir)

@@ -13,12 +13,15 @@ from collections import defaultdict
 import numpy as np
 
 from qubo_bench.report.curves_data import Curve, Series
+from qubo_bench.scoring.sizes import nominal_size
 from qubo_bench.values import is_missing
 
 __all__ = [
     "solver_rows",
     "performance_profile",
+    "performance_profiles_by_size",
     "tts_vs_n",
+    "gap_vs_n",
     "success_vs_n",
     "gap_distribution",
     "accuracy_vs_gap",
@@ -53,6 +56,29 @@ def _present_by_solver(records, *columns) -> dict:
 def _finite(values):
     values = np.asarray(values, dtype=np.float64)
     return values[np.isfinite(values)]
+
+
+def performance_profiles_by_size(pair_rows, *, measure="tts99") -> list:
+    """One performance profile per nominal size (:func:`~qubo_bench.scoring.sizes.nominal_size`),
+    over the instances of that size only: the panels of a campaign whose budgets follow n.
+
+    Returns
+    -------
+    list of Curve
+        Sizes ascending; each titled ``n ≈ SIZE (K instances)``.
+    """
+    by_size = defaultdict(list)
+    for row in solver_rows(pair_rows):
+        if row.get("n") is not None:
+            by_size[nominal_size(int(row["n"]))].append(row)
+    panels = []
+    for size in sorted(by_size):
+        curve = performance_profile(by_size[size], measure=measure)
+        instances = len({row["instance_key"] for row in by_size[size]})
+        counted = curve.title.rsplit(", ", 1)[-1].rstrip(")")
+        curve.title = f"n ≈ {size} ({counted} of {instances})"
+        panels.append(curve)
+    return panels
 
 
 def performance_profile(pair_rows, *, measure="tts99") -> Curve:
@@ -114,7 +140,8 @@ def performance_profile(pair_rows, *, measure="tts99") -> Curve:
 
 
 def n_bins(sizes, max_points=MAX_SIZE_POINTS):
-    """Group sizes for plotting: each distinct n, or geometric bins when there are too many.
+    """Group sizes for plotting: each distinct n; or, when there are too many, their nominal sizes
+    (1, 2, 3, 5 × 10^k) if those are few enough, else geometric bins.
 
     Returns
     -------
@@ -126,6 +153,10 @@ def n_bins(sizes, max_points=MAX_SIZE_POINTS):
     distinct = np.unique(np.asarray(list(sizes), dtype=np.float64))
     if distinct.size <= max_points:
         return distinct, {float(n): k for k, n in enumerate(distinct)}
+    nominal = sorted({nominal_size(int(n)) for n in distinct})
+    if len(nominal) <= max_points:
+        # Instances made for a few target sizes (n = 939 and 1 000): one point per target.
+        return np.asarray(nominal, dtype=np.float64), {float(n): nominal.index(nominal_size(int(n))) for n in distinct}
     edges = np.geomspace(distinct.min(), distinct.max() * (1 + 1e-9), max_points + 1)
     index = np.clip(np.searchsorted(edges, distinct, side="right") - 1, 0, max_points - 1)
     used = np.unique(index)
@@ -168,6 +199,21 @@ def tts_vs_n(pair_rows) -> Curve:
         **SIZE_AXIS,
         note="Median over instances of each size; band: median of the per-instance 95 % bootstrap "
              "intervals, clipped at the top where unbounded (p = 0 in some resamples). Gaps: TTS99 = ∞.",
+    )
+
+
+def gap_vs_n(pair_rows) -> Curve:
+    """The relative gap to E* against n, per solver: the median over the instances of each size of
+    the per-instance mean gap (runs with a solution)."""
+    return Curve(
+        name="gap_vs_n",
+        title="Gap to E* against problem size",
+        ylabel="median gap (E − E*)/|E*|",
+        series=_median_by_size(pair_rows, "mean_gap"),
+        yscale="symlog",
+        **SIZE_AXIS,
+        note="Median over the instances of each size of the mean gap of the solver's runs with a solution "
+             "(E* = best energy any run found, or a proof); y linear below 1e-6, 0 = at E*.",
     )
 
 

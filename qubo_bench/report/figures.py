@@ -15,7 +15,8 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 from qubo_bench.report.curves_data import Curve
 from qubo_bench.report.writers import Column, Table, short_labels, write_table
 
-__all__ = ["new_figure", "draw_curve", "finish_axes", "save_figure", "write_curve", "series_colors"]
+__all__ = ["new_figure", "draw_curve", "draw_panels", "finish_axes", "outside_legend", "add_note", "save_figure",
+           "write_curve", "write_panels", "series_colors", "legend_overlaps"]
 
 # One colour per label, stable across figures (tab10, colour-blind friendlier than the default cycle
 # only in its order; markers make series distinguishable in grey-scale print too).
@@ -30,8 +31,8 @@ def series_colors(labels) -> dict:
             for k, label in enumerate(sorted(set(labels)))}
 
 
-def new_figure(width=6.4, height=4.2) -> Figure:
-    """A blank figure with the report's size and resolution."""
+def new_figure(width=7.6, height=4.2) -> Figure:
+    """A blank figure with the report's size and resolution (wide enough for a legend at the right)."""
     return Figure(figsize=(width, height), dpi=110, layout="constrained")
 
 
@@ -50,8 +51,15 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     """
     fig = new_figure()
     ax = fig.add_subplot()
+    plot_curve(ax, curve, styles=styles)
+    finish_axes(fig, ax, curve)
+    return fig
+
+
+def plot_curve(ax, curve: Curve, *, styles: dict | None = None, names: dict | None = None) -> None:
+    """The series of ``curve`` (lines, steps or points, with their bands) and its scales on ``ax``."""
     styles = styles or series_colors(s.label for s in curve.series)
-    names = short_labels(s.label for s in curve.series)
+    names = names or short_labels(s.label for s in curve.series)
     for axis, scale in (("x", curve.xscale), ("y", curve.yscale)):
         kwargs = {"linthresh": 1e-6} if scale == "symlog" else {}
         getattr(ax, f"set_{axis}scale")(scale, **kwargs)
@@ -80,24 +88,100 @@ def draw_curve(curve: Curve, *, styles: dict | None = None) -> Figure:
     _plain_log_ticks(ax, curve)
     if curve.ylim is not None:
         ax.set_ylim(*curve.ylim)
-    finish_axes(fig, ax, curve)
+
+
+def draw_panels(curves, title: str, *, plot=None) -> Figure:
+    """Curves side by side (up to four a row) with one legend outside at the right.
+
+    Parameters
+    ----------
+    curves : list of Curve
+        One panel each; their series share colours by label (:func:`series_colors` over all).
+    title : str
+        The figure's title; each panel keeps its curve's title.
+    plot : callable, optional
+        ``plot(ax, curve, styles)`` draws one panel (default :func:`plot_curve`).
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    """
+    columns = min(4, max(1, len(curves)))
+    rows = -(-len(curves) // columns)
+    fig = new_figure(width=3.0 * columns + 1.8, height=3.3 * rows + 0.9)
+    axes = fig.subplots(rows, columns, squeeze=False).ravel()
+    labels = [s.label for curve in curves for s in curve.series]
+    styles = series_colors(labels)
+    names = short_labels(labels)
+    for ax, curve in zip(axes, curves):
+        if plot is None:
+            plot_curve(ax, curve, styles=styles, names=names)
+        else:
+            plot(ax, curve, styles)
+        finish_axes(fig, ax, curve, legend=False, note=False)
+        ax.title.set_fontsize(9)
+    for ax in axes[len(curves):]:
+        ax.set_axis_off()
+    outside_legend(fig, axes[:len(curves)])
+    fig.suptitle(title)
+    if curves and curves[0].note:
+        add_note(fig, curves[0].note)
     return fig
 
 
-def finish_axes(fig: Figure, ax, curve: Curve) -> None:
-    """The curve's title, axis labels, grid, legend (or "no data") and its note under the axes."""
+def legend_overlaps(fig: Figure) -> list:
+    """The (legend, axes) pairs of ``fig`` whose boxes overlap, drawn as saved: [] when no legend
+    covers any axes' data area. Used by the figure tests."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    overlaps = []
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        for ax in fig.axes:
+            if ax.axison and box.overlaps(ax.get_window_extent(renderer)):
+                overlaps.append((legend, ax))
+    return overlaps
+
+
+def finish_axes(fig: Figure, ax, curve: Curve, *, legend: bool = True, note: bool = True) -> None:
+    """The curve's title, axis labels, grid, legend (or "no data") and its note under the axes.
+
+    The legend goes outside the axes, to the right of them (:func:`outside_legend`), so it never
+    covers data; ``legend=False`` leaves it to the caller (one legend for several panels), and
+    ``note=False`` the note.
+    """
     ax.set_title(curve.title)
     ax.set_xlabel(curve.xlabel)
     ax.set_ylabel(curve.ylabel)
     ax.grid(True, which="major", alpha=0.3)
     if curve.empty:
         ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center", va="center", color="grey")
-    else:
-        ax.legend(fontsize="small", framealpha=0.85, edgecolor="none")
-    if curve.note:
-        fig.text(0.01, 0.005, curve.note, fontsize=7, color="dimgray", ha="left", va="bottom",
-                 wrap=True)
-        fig.get_layout_engine().set(rect=(0, 0.075, 1, 0.925))
+    elif legend:
+        outside_legend(fig, [ax])
+    if note and curve.note:
+        add_note(fig, curve.note)
+
+
+def outside_legend(fig: Figure, axes) -> None:
+    """One legend for ``axes`` (their labelled artists, each label once), outside them at the right.
+
+    Constrained layout makes room for it, so the axes shrink and the legend never covers data.
+    """
+    handles, labels = [], []
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            if label not in labels:
+                handles.append(handle)
+                labels.append(label)
+    if handles:
+        fig.legend(handles, labels, loc="outside right upper", fontsize="small", frameon=False)
+
+
+def add_note(fig: Figure, text: str) -> None:
+    """``text`` in small grey print under the axes, in a strip the layout keeps free for it."""
+    fig.text(0.01, 0.005, text, fontsize=7, color="dimgray", ha="left", va="bottom", wrap=True)
+    fig.get_layout_engine().set(rect=(0, 0.075, 1, 0.925))
 
 
 def _plain_log_ticks(ax, curve: Curve) -> None:
@@ -127,15 +211,33 @@ def save_figure(fig: Figure, directory, name: str) -> list:
     return paths
 
 
+def _curve_data_table(name: str, title: str, curves) -> Table:
+    first = curves[0]
+    return Table(
+        name=name,
+        title=title,
+        columns=[Column("label", "series"), Column("x", first.xlabel), Column("y", first.ylabel),
+                 Column("lo", "band low"), Column("hi", "band high")],
+        rows=[row for curve in curves for row in curve.to_rows()],
+    )
+
+
+def write_panels(curves, name: str, title: str, directory, *, plot=None) -> list:
+    """Draw ``curves`` as panels of one figure (:func:`draw_panels`) and save it as PNG, PDF and CSV
+    (the CSV's series labels carry the panel's title: ``n ≈ 100: neal``)."""
+    paths = save_figure(draw_panels(curves, title, plot=plot), directory, name)
+    rows = []
+    for curve in curves:
+        for row in curve.to_rows():
+            rows.append({**row, "label": f"{curve.title}: {row['label']}"})
+    table = _curve_data_table(name, title, curves)
+    table.rows = rows
+    paths.append(write_table(table, directory, formats=("csv",))["csv"])
+    return paths
+
+
 def write_curve(curve: Curve, directory) -> list:
     """Draw ``curve`` and save it as PNG and PDF, with its data as ``NAME.csv`` beside them."""
     paths = save_figure(draw_curve(curve), directory, curve.name)
-    data = Table(
-        name=curve.name,
-        title=curve.title,
-        columns=[Column("label", "series"), Column("x", curve.xlabel), Column("y", curve.ylabel),
-                 Column("lo", "band low"), Column("hi", "band high")],
-        rows=curve.to_rows(),
-    )
-    paths.append(write_table(data, directory, formats=("csv",))["csv"])
+    paths.append(write_table(_curve_data_table(curve.name, curve.title, [curve]), directory, formats=("csv",))["csv"])
     return paths

@@ -3,18 +3,19 @@
 Pure functions of scored run records (:func:`qubo_bench.scoring.score_runs`) and instance records;
 nothing here reads a file or draws (:mod:`qubo_bench.report.scale_section` writes and draws).
 
-- Runs are grouped by **solver name** (``solver_name``): the scale campaign gives every solver one
-  configuration per size, labelled ``NAME@SIZE``.
+- Runs are grouped by **solver label** (``solver``): the scale campaign gives every solver one
+  entry whose budget is a rule of n, so a label is a solver at every size.
 - An instance's **size** is its number of spins rounded to the nearest of 1, 2, 3, 5 × 10^k on a log
-  scale (:func:`nominal_size`): n = 939 and n = 1 000 are both "1000".
+  scale (:func:`~qubo_bench.scoring.sizes.nominal_size`): n = 939 and n = 1 000 are both "1000".
 - The **reference** E* of an instance is :func:`qubo_bench.scoring.reference_optima`'s: the best
   energy any solver found, or a proven optimum where one exists.
 - A run is **within x** of E* at time t when its best energy so far, read from its trace
   ``[(seconds, energy), ...]``, has :func:`qubo_bench.scoring.relative_gap` ≤ x (the gap is relative
   to |E*|, or to the energy scale when E* = 0). A trace energy below the run's recomputed final
   energy is not believed: the final energy bounds it from below.
-- Rows the campaign skipped by its own rules (routing an instance to another size's entry) are
-  left out; a solver's own decline (``skip()``) counts as a run that never reaches any target.
+- Rows skipped by a campaign rule, which stores of older campaigns hold (runs no longer store
+  them: the planner leaves them out), are left out; a solver's own decline (``skip()``) counts as
+  a run that never reaches any target.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 
 from qubo_bench.report.curves_data import Curve, Series
 from qubo_bench.scoring import relative_gap
+from qubo_bench.scoring.sizes import nominal_size
 from qubo_bench.values import is_missing
 
 __all__ = [
@@ -37,7 +39,10 @@ __all__ = [
     "scale_runs",
     "time_to_target",
     "time_to_target_curve",
+    "target_name",
+    "target_title",
     "best_energy_rows",
+    "solver_rank",
     "winner_rows",
     "gap_pivot_rows",
     "difficulty_rows",
@@ -52,18 +57,8 @@ _RULE_SKIP = re.compile(
     r"^(n = \d+ [<>] (max|min)_n = \d+|family \S+ not in \[.*\]|dimension \S+ not in \[.*\]"
     r"|orienters need geometry|the orienter takes dimension .*)$"
 )
-_STEPS = (1.0, 2.0, 3.0, 5.0)
 #: Seconds at which the time axis of the time-to-target curves starts at the latest.
 MIN_TIME = 1e-4
-
-
-def nominal_size(n: int) -> int:
-    """``n`` rounded to the nearest of 1, 2, 3, 5 × 10^k in log scale (939 → 1000, 2 816 → 3000)."""
-    if n <= 0:
-        return 0
-    decade = 10.0 ** math.floor(math.log10(n))
-    candidates = [step * decade for step in _STEPS] + [10.0 * decade]
-    return int(round(min(candidates, key=lambda c: abs(math.log(n / c)))))
 
 
 def is_rule_skip(run) -> bool:
@@ -102,6 +97,17 @@ def time_to_target(run, target: float) -> float:
     return math.inf
 
 
+def target_name(target: float) -> str:
+    """``best`` for E* itself, ``1pct`` for within 1 %: the file-name part of a target."""
+    return "best" if target == 0 else f"{target * 100:g}pct"
+
+
+def target_title(target: float) -> str:
+    """``Share of runs that reach E*`` (or get within x of it), against time."""
+    what = "reach E*" if target == 0 else f"get within {target:.0%} of E*"
+    return f"Share of runs that {what}, against time, per size"
+
+
 def time_to_target_curve(runs, size: int, target: float) -> Curve:
     """Share of runs within ``target`` of E* against time, per solver, at one nominal size.
 
@@ -117,13 +123,14 @@ def time_to_target_curve(runs, size: int, target: float) -> Curve:
     Returns
     -------
     Curve
-        Step series; y is the share of the solver's runs at that size (all families, all seeds;
-        declines and failures count as never), x the seconds since the solver call began.
+        Step series, one per solver label; y is the share of the solver's runs at that size (all
+        families, all seeds; declines and failures count as never), x the seconds since the solver
+        call began. Titled by the size (the panels of one figure per target).
     """
     sized = [r for r in runs if nominal_size(int(r["n"])) == size]
     groups = defaultdict(list)
     for run in sized:
-        groups[run["solver_name"]].append(run)
+        groups[run["solver"]].append(run)
     arrivals = {solver: np.sort([time_to_target(r, target) for r in group]) for solver, group in groups.items()}
     finite = np.concatenate([t[np.isfinite(t)] for t in arrivals.values()] + [np.empty(0)])
     # Log time axis: arrivals at 0 s (timer resolution) are drawn at the floor.
@@ -137,11 +144,10 @@ def time_to_target_curve(runs, size: int, target: float) -> Curve:
         # A step at every arrival, from 0 at the floor to the share that ever arrived at the end.
         x = np.concatenate([[floor], hits, [end]])
         y = np.concatenate([[0.0], share, [share[-1] if share.size else 0.0]])
-        series.append(Series(f"{solver} ({len(times)} runs)", x, y))
-    what = "reach E*" if target == 0 else f"get within {target:.0%} of E*"
+        series.append(Series(solver, x, y))
     return Curve(
-        name=f"time_to_target_n{size}_{'best' if target == 0 else f'{target * 100:g}pct'}",
-        title=f"n ≈ {size}: share of runs that {what}",
+        name=f"time_to_target_n{size}_{target_name(target)}",
+        title=f"n ≈ {size} ({len({r['instance_key'] for r in sized})} instances, {len(sized)} runs)",
         xlabel="time since the solver call began [s]",
         ylabel="share of runs",
         series=series,
@@ -172,7 +178,7 @@ def best_energy_rows(runs, instances) -> list:
     """
     groups = defaultdict(list)
     for run in runs:
-        groups[(run["instance_key"], run["solver_name"])].append(run)
+        groups[(run["instance_key"], run["solver"])].append(run)
     rows = []
     for (key, solver), group in groups.items():
         energies = [r["energy"] for r in group if r.get("status") in ("ok", "timeout") and r.get("energy") is not None
@@ -205,6 +211,13 @@ def best_energy_rows(runs, instances) -> list:
     return rows
 
 
+def solver_rank(row) -> tuple:
+    """Sort key of a solver on an instance or a cell (best first): the larger share of runs at E*
+    (``reached``), then the lower ``median_time_to_best``, then the lower ``median_gap``, then the name."""
+    gap = row["median_gap"]
+    return (-row["reached"], row["median_time_to_best"], math.inf if math.isnan(gap) else gap, row["solver"])
+
+
 def winner_rows(best_rows) -> list:
     """Per (size, family): the solver that wins, and how.
 
@@ -223,11 +236,7 @@ def winner_rows(best_rows) -> list:
         groups[(row["size"], row["family"], row["n"])].append(row)
     out = []
     for (size, family, n), rows in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] or "", kv[0][2])):
-        def rank(row):
-            gap = row["median_gap"]
-            return (-row["reached"], row["median_time_to_best"], math.inf if math.isnan(gap) else gap, row["solver"])
-
-        ranked = sorted(rows, key=rank)
+        ranked = sorted(rows, key=solver_rank)
         winner = ranked[0]
         out.append({
             "size": size,

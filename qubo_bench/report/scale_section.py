@@ -11,26 +11,26 @@ import os
 
 from qubo_bench.report import scale
 from qubo_bench.report.curves_data import Curve
-from qubo_bench.report.figures import finish_axes, new_figure, save_figure, series_colors
+from qubo_bench.report.figures import draw_panels, write_panels
 from qubo_bench.report.writers import Column, Table, to_markdown, write_table
 from qubo_bench.scoring.certificates import CERTIFIED_RTOL
 from qubo_bench.values import text_cell
 
-__all__ = ["scale_sections", "draw_time_to_target", "best_energy_table", "winner_table", "gap_table"]
+__all__ = ["scale_sections", "draw_time_to_target", "plot_time_to_target", "best_energy_table", "winner_table", "gap_table"]
 
 
-def draw_time_to_target(curve: Curve):
+def plot_time_to_target(ax, curve: Curve, styles: dict) -> None:
     """Step curves on a log time axis starting at the curve's first x (not at 1 like profiles)."""
-    fig = new_figure()
-    ax = fig.add_subplot()
-    styles = series_colors(s.label.split(" (")[0] for s in curve.series)
     for s in curve.series:
-        color, _ = styles[s.label.split(" (")[0]]
+        color, _ = styles[s.label]
         ax.step(s.x, s.y, where="post", color=color, label=s.label, lw=1.8)
     ax.set_xscale("log")
     ax.set_ylim(*(curve.ylim or (-0.02, 1.02)))
-    finish_axes(fig, ax, curve)
-    return fig
+
+
+def draw_time_to_target(curves, title: str):
+    """The time-to-target curves of one target, a panel per size, one legend outside."""
+    return draw_panels(curves, title, plot=plot_time_to_target)
 
 
 def best_energy_table(rows) -> Table:
@@ -145,17 +145,13 @@ def scale_sections(scored_runs, instances, out_dir, *, prefix: str = scale.SCALE
               "every run; hard: at most one solver reached E* in any run; mixed: in between. The certificate "
               "is the stored lower bound (`run --bounds`); without one, E* is only the best energy found.", ""]
     lines += _difficulty_lines(scale.difficulty_rows(best, runs)) + [""]
-    for size in sorted({scale.nominal_size(int(r["n"])) for r in runs}):
-        for target in scale.TARGETS:
-            curve = scale.time_to_target_curve(runs, size, target)
-            paths = save_figure(draw_time_to_target(curve), figure_dir, curve.name)
-            data = Table(curve.name, curve.title, [Column("label", "series"), Column("x", curve.xlabel),
-                                                   Column("y", curve.ylabel)],
-                         [{"label": row["label"], "x": row["x"], "y": row["y"]} for row in curve.to_rows()])
-            paths.append(write_table(data, figure_dir, formats=("csv",))["csv"])
-            written["figures"].extend(paths)
-            lines += [f"**{curve.title}.** {curve.note}", "", f"![{curve.name}](figures/{curve.name}.png)", "",
-                      f"[PDF](figures/{curve.name}.pdf) · [data](figures/{curve.name}.csv)", ""]
+    sizes = sorted({scale.nominal_size(int(r["n"])) for r in runs})
+    for target in scale.TARGETS:
+        curves = [scale.time_to_target_curve(runs, size, target) for size in sizes]
+        name, title = f"time_to_target_{scale.target_name(target)}", scale.target_title(target)
+        written["figures"].extend(write_panels(curves, name, title, figure_dir, plot=plot_time_to_target))
+        lines += [f"**{title}.** {curves[0].note}", "", f"![{name}](figures/{name}.png)", "",
+                  f"[PDF](figures/{name}.pdf) · [data](figures/{name}.csv)", ""]
     for table in (winner_table(winners), gap_table(*scale.gap_pivot_rows(best)), best_energy_table(best)):
         written["tables"].extend(write_table(table, table_dir).values())
         lines += [f"### {table.title}", "", to_markdown(table),

@@ -17,6 +17,7 @@ _INSTANCE_KEY_COLUMNS = (Column("instance", "instance", ""), Column("family", "f
 
 SUMMARY_HEADERS = {
     "family": Column("family", "family", ""),
+    "size": Column("size", "n ≈", "d"),
     "solver": Column("solver", "solver", ""),
     "instances": Column("instances", "instances", "d"),
     "runs": Column("runs", "runs", "d"),
@@ -30,8 +31,9 @@ SUMMARY_HEADERS = {
 }
 
 
-def summary(scored_runs, instances, optima, *, n_boot=200, seed=0) -> Table:
-    """The main table, per family × solver: :func:`qubo_bench.scoring.summary_table`.
+def summary(scored_runs, instances, optima, *, n_boot=200, seed=0, by_size=False) -> Table:
+    """The main table, per family × solver (× nominal size with ``by_size``):
+    :func:`qubo_bench.scoring.summary_table`.
 
     Parameters
     ----------
@@ -39,14 +41,20 @@ def summary(scored_runs, instances, optima, *, n_boot=200, seed=0) -> Table:
         As returned by :func:`qubo_bench.scoring.score_runs` and the store.
     n_boot, seed : int
         Bootstrap resamples and seed of the TTS99 intervals (the table is deterministic).
+    by_size : bool
+        A row per size too, the size as a column (budgets that depend on n,
+        :func:`qubo_bench.scoring.budget_varies_with_size`).
     """
-    rows = scoring.summary_table(scored_runs, instances, optima, n_boot=n_boot, seed=seed)
+    rows = scoring.summary_table(scored_runs, instances, optima, n_boot=n_boot, seed=seed, by_size=by_size)
+    keys = list(scoring.SUMMARY_COLUMNS)
+    if by_size:
+        keys.insert(1, "size")
     return Table(
         name="summary",
-        title="Per family and solver: mean relative gap, success probability, median TTS99, proof "
-              "rate, ground-truth accuracy, and share of instances whose energy optimum differs "
-              "from the truth by more than a global flip.",
-        columns=[SUMMARY_HEADERS[key] for key in scoring.SUMMARY_COLUMNS],
+        title="Per family" + (", size" if by_size else "") + " and solver: mean relative gap, success "
+              "probability, median TTS99, proof rate, ground-truth accuracy, and share of instances whose "
+              "energy optimum differs from the truth by more than a global flip.",
+        columns=[SUMMARY_HEADERS[key] for key in keys],
         rows=rows,
         notes=["GT acc.: area-weighted (length-weighted in 2D) share of faces oriented as in the "
                "truth, global sign chosen by the winding number; up to flip: max(a, 1 − a). "
@@ -182,12 +190,13 @@ def campaign_solvers(runs) -> Table:
         statuses = {}
         for run in group:
             statuses[run["status"]] = statuses.get(run["status"], 0) + 1
-        params = {params_text(run.get("params")) for run in group}
+        budgets = _budgets_by_size(group)
         rows.append({
             "solver": label,
             "kind": group[0].get("kind", "solver"),
             "name": group[0].get("solver_name") or label,
-            "params": " | ".join(sorted(params)),
+            "params": " | ".join(f"n ≈ {size}: {text}" for size, text in budgets) if len(budgets) > 1
+            else budgets[0][1],
             "seeds": len({run.get("seed") for run in group}),
             "time_limit": _span(run.get("time_limit") for run in group),
             "runs": len(group),
@@ -203,6 +212,21 @@ def campaign_solvers(runs) -> Table:
                  Column("statuses", "statuses", "")],
         rows=rows,
     )
+
+
+def _budgets_by_size(group) -> list:
+    """``[(nominal size, parameters text)]`` of one label's runs, one entry per distinct budget
+    (parameters and time limit), sizes ascending: the budget each size got."""
+    seen = {}
+    for run in sorted(group, key=lambda r: r.get("n") or 0):
+        text = params_text(run.get("params"))
+        limit = run.get("time_limit")
+        key = (text, limit)
+        if key not in seen:
+            seen[key] = scoring.nominal_size(int(run["n"])) if run.get("n") is not None else None
+    if len(seen) == 1:
+        return [(None, next(iter(seen))[0])]
+    return [(size, f"{text}, {limit:g} s" if limit is not None else text) for (text, limit), size in seen.items()]
 
 
 def params_text(params) -> str:

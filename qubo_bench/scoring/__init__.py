@@ -6,6 +6,7 @@ job; this module re-exports every public name, so ``scoring.score_runs`` etc. ke
 
 - :mod:`.metrics`: per-run quantities (energy scale and tolerance, relative gap, success, TTS99);
 - :mod:`.truth`: ground-truth accuracy of one orientation;
+- :mod:`.sizes`: nominal sizes, and whether budgets follow the size (grouping);
 - :mod:`.aggregation`: reference optima and the tables across runs;
 - :mod:`.from_store`: the one function from a results store to scored rows (run, report, export);
 - :mod:`.text`: the terminal table (``qubo-bench run``'s summary).
@@ -13,11 +14,13 @@ job; this module re-exports every public name, so ``scoring.score_runs`` etc. ke
 Definitions are in each module's docstring and in MATH.md §8.
 """
 
-from qubo_bench.scoring import aggregation, from_store, metrics, text, truth
+from qubo_bench.scoring import aggregation, from_store, metrics, sizes, text, truth
 from qubo_bench.scoring.aggregation import *  # noqa: F401,F403
 from qubo_bench.scoring.from_store import *  # noqa: F401,F403
 from qubo_bench.scoring.metrics import *  # noqa: F401,F403
+from qubo_bench.scoring.sizes import *  # noqa: F401,F403
 from qubo_bench.scoring.text import *  # noqa: F401,F403
 from qubo_bench.scoring.truth import *  # noqa: F401,F403
 
-__all__ = [*aggregation.__all__, *from_store.__all__, *metrics.__all__, *text.__all__, *truth.__all__]
+__all__ = [*aggregation.__all__, *from_store.__all__, *metrics.__all__, *sizes.__all__, *text.__all__,
+           *truth.__all__]

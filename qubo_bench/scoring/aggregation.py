@@ -22,6 +22,7 @@ from qubo_bench.scoring.metrics import (
     success_probability,
     time_to_solution,
 )
+from qubo_bench.scoring.sizes import nominal_size
 
 __all__ = ["Reference", "reference_optima", "score_runs", "instance_table", "solver_instance_table",
            "summary_table", "SUMMARY_COLUMNS", "accuracy_table"]
@@ -272,10 +273,14 @@ SUMMARY_COLUMNS = (
 )
 
 
-def summary_table(scored_runs, instances, optima, *, n_boot: int = 200, seed: int = 0) -> list:
-    """The summary per family and solver.
+def summary_table(scored_runs, instances, optima, *, n_boot: int = 200, seed: int = 0, by_size: bool = False) -> list:
+    """The summary per family and solver (and nominal size, with ``by_size``).
 
-    Columns (:data:`SUMMARY_COLUMNS`): the mean gap over runs with a solution; the success rate
+    With ``by_size`` the rows are per family, :func:`~qubo_bench.scoring.sizes.nominal_size` of the
+    instances' n (column ``size``) and solver: what a campaign whose budgets depend on n needs, where
+    a number over all sizes would mix budgets.
+
+    Columns (:data:`SUMMARY_COLUMNS`, and ``size``): the mean gap over runs with a solution; the success rate
     (share of runs that reached E*); the median over instances of TTS99; the proof rate; the mean
     GT accuracy (global sign by the winding number) and up to a global flip; and
     ``argmin_wrong``, the share of the family's instances with ground truth whose reference
@@ -287,19 +292,25 @@ def summary_table(scored_runs, instances, optima, *, n_boot: int = 200, seed: in
     for row in instance_table(scored_runs, instances, optima):
         if row["argmin_differs_from_truth"] is not None:
             wrong_by_family[row["family"]].append(row["argmin_differs_from_truth"])
+    def group(record):
+        size = nominal_size(int(record["n"])) if by_size and record.get("n") is not None else None
+        return record.get("family"), size, record["solver"]
+
     runs_by_group = defaultdict(list)
     for run in scored_runs:
         if run.get("status") not in ("skipped", "error"):
-            runs_by_group[(run.get("family"), run["solver"])].append(run)
+            runs_by_group[group(run)].append(run)
     pairs_by_group = defaultdict(list)
     for row in per_pair:
-        pairs_by_group[(row["family"], row["solver"])].append(row)
+        pairs_by_group[group(row)].append(row)
     rows = []
-    for (family, solver), pairs in sorted(pairs_by_group.items(), key=lambda kv: (str(kv[0][0]), kv[0][1])):
-        runs = runs_by_group.get((family, solver), [])
+    for (family, size, solver), pairs in sorted(pairs_by_group.items(),
+                                                key=lambda kv: (str(kv[0][0]), kv[0][1] or 0, kv[0][2])):
+        runs = runs_by_group.get((family, size, solver), [])
         wrong = wrong_by_family.get(family)
         rows.append({
             "family": family,
+            **({"size": size} if by_size else {}),
             "solver": solver,
             "instances": len(pairs),
             "runs": len(runs),
