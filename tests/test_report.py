@@ -149,11 +149,13 @@ def test_curve_csv_matches_curve(report):
     curve = curves.tts_vs_n(results.pairs)
     rows = _read_csv(os.path.join(out, "figures", "tts_vs_n.csv"))
     assert len(rows) == sum(len(s.x) for s in curve.series)
-    # Three sizes, each the median of one instance per family: the median of two TTS99 values.
+    # Three sizes (n = 4, 8, 16: nominal 5, 10, 20), each the median of one instance per family: the
+    # median of two TTS99 values.
     exhaustive = [r for r in rows if r["label"] == "exhaustive"]
-    assert [float(r["x"]) for r in exhaustive] == [4.0, 8.0, 16.0]
+    assert [float(r["x"]) for r in exhaustive] == [5.0, 10.0, 20.0]
     for r in exhaustive:
-        values = [p["tts99"] for p in results.pairs if p["solver"] == "exhaustive" and p["n"] == float(r["x"])]
+        values = [p["tts99"] for p in results.pairs
+                  if p["solver"] == "exhaustive" and scoring.nominal_size(p["n"]) == float(r["x"])]
         assert float(r["y"]) == pytest.approx(np.median(values))
 
 
@@ -178,11 +180,14 @@ def test_performance_profile_by_hand():
     assert rho(b, 2.0) == pytest.approx(2 / 3) and rho(b, 100.0) == pytest.approx(2 / 3)
 
 
-def test_sizes_are_binned_geometrically_beyond_the_limit():
+def test_sizes_are_binned_by_nominal_size_then_geometrically_beyond_the_limit():
     centers, which = curves.n_bins(range(1, 200))
+    assert list(centers) == [1, 2, 3, 5, 10, 20, 30, 50, 100, 200]
+    assert which[1.0] == 0 and which[7.0] == 3 and which[199.0] == len(centers) - 1
+    centers, which = curves.n_bins(range(1, 10**5))
     assert len(centers) <= curves.MAX_SIZE_POINTS
     assert np.all(np.diff(centers) > 0)
-    assert which[1.0] == 0 and which[199.0] == len(centers) - 1
+    assert which[1.0] == 0 and which[99999.0] == len(centers) - 1
 
 
 def test_writers_format_and_escape():

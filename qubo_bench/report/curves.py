@@ -140,8 +140,9 @@ def performance_profile(pair_rows, *, measure="tts99") -> Curve:
 
 
 def n_bins(sizes, max_points=MAX_SIZE_POINTS):
-    """Group sizes for plotting: each distinct n; or, when there are too many, their nominal sizes
-    (1, 2, 3, 5 × 10^k) if those are few enough, else geometric bins.
+    """Group sizes for plotting: their nominal sizes (1, 2, 3, 5 × 10^k,
+    :func:`~qubo_bench.scoring.sizes.nominal_size`), or geometric bins when there are more than
+    ``max_points`` of those.
 
     Returns
     -------
@@ -151,11 +152,10 @@ def n_bins(sizes, max_points=MAX_SIZE_POINTS):
         n -> bin index.
     """
     distinct = np.unique(np.asarray(list(sizes), dtype=np.float64))
-    if distinct.size <= max_points:
-        return distinct, {float(n): k for k, n in enumerate(distinct)}
     nominal = sorted({nominal_size(int(n)) for n in distinct})
     if len(nominal) <= max_points:
-        # Instances made for a few target sizes (n = 939 and 1 000): one point per target.
+        # Instances made for a few target sizes (n = 939 and 1 000, of two families): one point per
+        # target, so that a solver's line joins sizes rather than zigzagging between families.
         return np.asarray(nominal, dtype=np.float64), {float(n): nominal.index(nominal_size(int(n))) for n in distinct}
     edges = np.geomspace(distinct.min(), distinct.max() * (1 + 1e-9), max_points + 1)
     index = np.clip(np.searchsorted(edges, distinct, side="right") - 1, 0, max_points - 1)

@@ -132,8 +132,11 @@ def draw_panels(curves, title: str, *, plot=None) -> Figure:
 def legend_overlaps(fig: Figure) -> list:
     """The (legend, axes) pairs of ``fig`` whose boxes overlap, drawn as saved: [] when no legend
     covers any axes' data area. Used by the figure tests."""
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
     legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
     overlaps = []
     for legend in legends:

@@ -135,12 +135,33 @@ def overview_table(cells) -> Table:
     )
 
 
+def _cell_text(cell, shown) -> str:
+    runner = shown.get(cell["runner_up"], cell["runner_up"])
+    return f"**{shown.get(cell['winner'], cell['winner'])}** ({cell['margin']}" + (f", over {runner})" if runner else ")")
+
+
 def overview_pivot_lines(cells, *, shown=None) -> list:
-    """Markdown: a row per family, a column per size, each cell ``**winner** (margin, over runner-up)``."""
+    """Markdown: a row per family, a column per size, each cell ``**winner** (margin, over runner-up)``.
+
+    When fewer than half of the family × size cells hold instances (families generated at sizes of
+    their own), a row per occupied cell instead: ``family | n ≈ | winner (margin, over runner-up)``.
+
+    Parameters
+    ----------
+    cells : list of dict
+        :func:`winner_cells` output.
+    shown : dict, optional
+        Solver label -> the label shown (:func:`qubo_bench.report.writers.short_labels`).
+    """
     shown = shown or {}
     sizes = sorted({c["size"] for c in cells})
     families = sorted({c["family"] for c in cells}, key=str)
     by_cell = {(c["family"], c["size"]): c for c in cells}
+    if 2 * len(cells) < len(sizes) * len(families):
+        lines = ["| family | n ≈ | winner (margin, over runner-up) |", "| --- | ---: | --- |"]
+        for cell in cells:
+            lines.append(f"| {cell['family']} | {cell['size']} | {_cell_text(cell, shown)} |")
+        return lines
     lines = ["| family | " + " | ".join(f"n ≈ {s}" for s in sizes) + " |",
              "| --- | " + " | ".join("---" for _ in sizes) + " |"]
     for family in families:
@@ -150,9 +171,7 @@ def overview_pivot_lines(cells, *, shown=None) -> list:
             if cell is None:
                 cells_text.append("·")
                 continue
-            runner = shown.get(cell["runner_up"], cell["runner_up"])
-            text = f"**{shown.get(cell['winner'], cell['winner'])}** ({cell['margin']}"
-            cells_text.append(text + (f", over {runner})" if runner else ")"))
+            cells_text.append(_cell_text(cell, shown))
         lines.append(f"| {family} | " + " | ".join(cells_text) + " |")
     return lines
 
