@@ -191,3 +191,25 @@ def test_every_report_figure_keeps_its_legend_off_the_data(scale_like):
         curve = compute(results)
         fig = draw_panels(curve, name) if isinstance(curve, list) else draw_curve(curve)
         _check_layout(fig)
+
+
+def test_orienter_overview_picks_the_most_accurate_and_says_where_argmin_e_misses():
+    rows = [{"family": "gaps3d", "K": 10, "case": c, "seed": 0, "orienter": o, "status": "ok", "score": s}
+            for c in ("cow", "bone") for o, s in (("auto", 1.0), ("rays", 0.99), ("trimesh", 0.5))]
+    rows += [{"family": "gaps3d", "K": 50, "case": "cow", "seed": 0, "orienter": "auto", "status": "error",
+              "score": float("nan")},
+             {"family": "gaps3d", "K": 50, "case": "cow", "seed": 0, "orienter": "rays", "status": "ok", "score": 0.9}]
+    cells = overview.orienter_cells(rows, ["auto", "rays", "trimesh"])
+    assert [(c["size"], c["winner"], c["runner_up"], c["margin"]) for c in cells] == [
+        (10, "auto", "rays", "+0.010 accuracy"), (50, "rays", "auto", "+0.900 accuracy")]  # a failure scores 0
+    assert cells[0]["instances"] == 2
+    runs = [{"solver": "dirichlet", "status": "ok", "family": "open3d", "truth_mismatch": True,
+             "info": {"proven_optimal": True}},
+            {"solver": "dirichlet", "status": "ok", "family": "open3d", "truth_mismatch": False,
+             "info": {"proven_optimal": True}},
+            {"solver": "dirichlet", "status": "ok", "family": "gaps3d", "truth_mismatch": True,
+             "info": {"proven_optimal": False}},
+            {"solver": "rays", "status": "ok", "family": "gaps3d", "truth_mismatch": True, "info": {}}]
+    line = overview.energy_argmin_line(runs, "dirichlet")
+    assert "**argmin E is not the truth**" in line and "on open3d (1 of 2 runs)" in line
+    assert "best-found (not proven) minimum misorients on gaps3d (1 of 1 runs)" in line

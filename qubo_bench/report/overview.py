@@ -26,7 +26,8 @@ from qubo_bench.report.writers import Column, Table
 from qubo_bench.scoring.sizes import nominal_size
 from qubo_bench.values import is_missing, text_cell
 
-__all__ = ["cell_rows", "winner_cells", "margin_text", "overview_table", "overview_pivot_lines", "argmin_line"]
+__all__ = ["cell_rows", "winner_cells", "margin_text", "overview_table", "overview_pivot_lines", "argmin_line",
+           "orienter_cells", "orienter_overview_table", "energy_argmin_line"]
 
 #: Speed ratios below this are called a tie on time (timer resolution, load noise).
 TIME_TIE_RATIO = 1.05
@@ -140,7 +141,92 @@ def _cell_text(cell, shown) -> str:
     return f"**{shown.get(cell['winner'], cell['winner'])}** ({cell['margin']}" + (f", over {runner})" if runner else ")")
 
 
-def overview_pivot_lines(cells, *, shown=None) -> list:
+def orienter_cells(rows, orienters) -> list:
+    """The orienter comparison's winners: per (family, K), the orienter with the highest mean accuracy.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`qubo_bench.results.orienter_runs.orienter_rows` (``family``, ``K``, ``orienter``,
+        ``status``, ``score``: accuracy, up to a global flip on open surfaces); a failed run scores 0,
+        as in the case table.
+    orienters : list of str
+        The orienters compared.
+
+    Returns
+    -------
+    list of dict
+        ``family``, ``size`` (K), ``instances``, ``winner``, ``accuracy``, ``runner_up``,
+        ``runner_up_accuracy``, ``margin`` (text: accuracy points over the runner-up).
+    """
+    groups = defaultdict(lambda: defaultdict(list))
+    instances = defaultdict(set)
+    for row in rows:
+        if row.get("K") is None or row["orienter"] not in orienters:
+            continue
+        groups[(row["family"], row["K"])][row["orienter"]].append(row["score"] if row["status"] == "ok" else 0.0)
+        instances[(row["family"], row["K"])].add((row.get("case"), row.get("seed")))
+    out = []
+    for (family, k), by_orienter in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1])):
+        means = sorted(((float(np.nanmean(v)), name) for name, v in by_orienter.items()), key=lambda m: (-m[0], m[1]))
+        (best, winner), runner = means[0], (means[1] if len(means) > 1 else None)
+        margin = "no other orienter" if runner is None else (
+            "tie" if best - runner[0] < 5e-4 else f"+{best - runner[0]:.3f} accuracy")
+        out.append({"family": family, "size": k, "instances": len(instances[(family, k)]), "winner": winner,
+                    "accuracy": best, "runner_up": runner[1] if runner else None,
+                    "runner_up_accuracy": runner[0] if runner else math.nan, "margin": margin})
+    return out
+
+
+def orienter_overview_table(cells) -> Table:
+    """The orienter winners in long form (``orient_overview.csv``)."""
+    return Table(
+        name="orient_overview",
+        title="Most accurate orienter per family and patch count, and its margin to the runner-up",
+        columns=[Column("family", "family"), Column("size", "K"), Column("instances", "instances"),
+                 Column("winner", "winner"), Column("accuracy", "its mean accuracy", ".3f"),
+                 Column("runner_up", "runner-up"), Column("runner_up_accuracy", "runner-up's accuracy", ".3f"),
+                 Column("margin", "margin")],
+        rows=cells,
+        notes=["Mean area-weighted accuracy over the cases (meshes) and seeds of the cell; open3d up to a "
+               "global flip; a failed run counts 0. Ties (< 0.0005) go to the name."],
+    )
+
+
+def energy_argmin_line(runs, energy_orienter: str) -> str:
+    """Where the plain energy orienter's minimum misorients faces: argmin E against the truth.
+
+    The energy orienter minimises E exactly on small cases (``info["proven_optimal"]``) and by
+    restarts on large ones; a proven minimum that differs from the truth (beyond a global flip)
+    shows that argmin E is not the truth there, a best-found one only that the minimum found is not.
+    """
+    proven, found = defaultdict(lambda: [0, 0]), defaultdict(lambda: [0, 0])
+    for run in runs:
+        if run.get("solver") != energy_orienter or run.get("status") != "ok" or run.get("truth_mismatch") is None:
+            continue
+        info = run.get("info") if isinstance(run.get("info"), dict) else {}
+        counts = (proven if info.get("proven_optimal") else found)[run.get("family")]
+        counts[0] += bool(run["truth_mismatch"])
+        counts[1] += 1
+    if not proven and not found:
+        return f"No run of `{energy_orienter}` with a ground truth: where argmin E is not the truth is not known here."
+
+    def listed(table):
+        return ", ".join(f"{family} ({bad} of {total} runs)" for family, (bad, total) in sorted(table.items()) if bad)
+
+    parts = []
+    if listed(proven):
+        parts.append(f"**argmin E is not the truth** (a proven minimum of `{energy_orienter}` misorients faces beyond a "
+                     f"global flip) on {listed(proven)}")
+    elif proven:
+        parts.append(f"every proven minimum of `{energy_orienter}` is the truth up to a global flip")
+    if listed(found):
+        parts.append(f"its best-found (not proven) minimum misorients on {listed(found)}: there argmin E may be "
+                     "the truth and the search short of it, or not")
+    return "; ".join(parts) + "."
+
+
+def overview_pivot_lines(cells, *, shown=None, size_header: str = "n ≈") -> list:
     """Markdown: a row per family, a column per size, each cell ``**winner** (margin, over runner-up)``.
 
     When fewer than half of the family × size cells hold instances (families generated at sizes of
@@ -158,11 +244,11 @@ def overview_pivot_lines(cells, *, shown=None) -> list:
     families = sorted({c["family"] for c in cells}, key=str)
     by_cell = {(c["family"], c["size"]): c for c in cells}
     if 2 * len(cells) < len(sizes) * len(families):
-        lines = ["| family | n ≈ | winner (margin, over runner-up) |", "| --- | ---: | --- |"]
+        lines = [f"| family | {size_header} | winner (margin, over runner-up) |", "| --- | ---: | --- |"]
         for cell in cells:
             lines.append(f"| {cell['family']} | {cell['size']} | {_cell_text(cell, shown)} |")
         return lines
-    lines = ["| family | " + " | ".join(f"n ≈ {s}" for s in sizes) + " |",
+    lines = ["| family | " + " | ".join(f"{size_header} {s}" for s in sizes) + " |",
              "| --- | " + " | ".join("---" for _ in sizes) + " |"]
     for family in families:
         cells_text = []
