@@ -102,7 +102,7 @@ def test_profile_per_size_and_one_connected_line_per_solver(scale_like):
     assert [p.title.split(" ")[2] for p in panels] == ["100", "1000", "3000"]
     for panel in panels:
         assert sorted(s.label for s in panel.series) == sorted(SOLVERS)
-        assert "of 2)" in panel.title  # over the two instances of that size only
+        assert panel.title.endswith("(2 of 2 instances)")  # over the two instances of that size only
     gap = curves.gap_vs_n(results.pairs)
     assert sorted(s.label for s in gap.series) == sorted(SOLVERS)
     for series in gap.series:  # one point per target size: n = 96 and 104 are both "100"

@@ -65,7 +65,8 @@ def performance_profiles_by_size(pair_rows, *, measure="tts99") -> list:
     Returns
     -------
     list of Curve
-        Sizes ascending; each titled ``n ≈ SIZE (K instances)``.
+        Sizes ascending; each titled ``n ≈ SIZE (K of M instances)``: the profile counts the K
+        instances that some solver solved, of the M of that size.
     """
     by_size = defaultdict(list)
     for row in solver_rows(pair_rows):
@@ -75,8 +76,8 @@ def performance_profiles_by_size(pair_rows, *, measure="tts99") -> list:
     for size in sorted(by_size):
         curve = performance_profile(by_size[size], measure=measure)
         instances = len({row["instance_key"] for row in by_size[size]})
-        counted = curve.title.rsplit(", ", 1)[-1].rstrip(")")
-        curve.title = f"n ≈ {size} ({counted} of {instances})"
+        counted = curve.title.rsplit(", ", 1)[-1].split(" ")[0]  # the instances some solver solved
+        curve.title = f"n ≈ {size} ({counted} of {instances} instances)"
         panels.append(curve)
     return panels
 
