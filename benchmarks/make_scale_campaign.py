@@ -25,6 +25,7 @@ import sys
 
 from qubo_bench.generators import generate
 from qubo_bench.patches import extract_patches
+from qubo_bench.sandbox.limits import hard_limit
 
 #: Seconds each solver gets on n spins: TIME_PER_SPIN·n clipped to [TIME_MIN, TIME_MAX], the same for
 #: every solver at a given n (2 s at n ≤ 1000, 6 s at 3000, 20 s from 10⁴ on).
@@ -139,11 +140,6 @@ def _inline(params: dict) -> str:
         return v if isinstance(v, str) and v.startswith("{ per_n") else _toml_value(v)
 
     return "{ " + ", ".join(f"{k} = {value(v)}" for k, v in params.items()) + " }"
-
-
-def hard_limit(time_limit: float) -> float:
-    """Generous: twice the limit plus half a minute for loading, building the model and the JIT."""
-    return 2.0 * time_limit + 30.0
 
 
 def estimate(sizes: list, seeds: int, budget: float, workers: int, n_families: int, n_solvers: int) -> tuple:

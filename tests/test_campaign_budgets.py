@@ -12,8 +12,9 @@ from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.plan import plan_runs
 from qubo_bench.campaign.runner import run_campaign
 from qubo_bench.campaign.schema import parse_campaign
-from qubo_bench.campaign.store import ResultStore
+from qubo_bench.results.store import ResultStore
 from qubo_bench.errors import InputError
+from qubo_bench.sandbox.limits import hard_limit
 
 
 @pytest.mark.parametrize("rule, n, expected", [
@@ -116,8 +117,8 @@ def test_plan_resolves_the_budget_per_instance_and_keys_runs_by_it():
     assert spec.label == "descent" and spec.time_limit is None and set(spec.budget) == {"time_limit", "restarts"}
     plan = plan_runs(campaign, [_prepared(3, "small"), _prepared(6, "large")])
     settings = {(t["instance_key"], t["seed"]): (t["time_limit"], t["hard_limit"], t["key_params"]) for t in plan.tasks}
-    assert settings[("small", 0)] == (0.4, 2 * 0.4 + 10.0, {"restarts": 2})
-    assert settings[("large", 1)] == (0.5, 2 * 0.5 + 10.0, {"restarts": 5})
+    assert settings[("small", 0)] == (0.4, hard_limit(0.4), {"restarts": 2})
+    assert settings[("large", 1)] == (0.5, hard_limit(0.5), {"restarts": 5})
     assert {t["solver"] for t in plan.tasks} == {"descent"}  # one label at every size
     assert len({t["run_key"] for t in plan.tasks}) == 4 and not plan.not_applicable
 

@@ -14,9 +14,9 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
-from qubo_bench.campaign.factory import build_solver
 from qubo_bench.campaign.keys import run_key, solver_key_params
 from qubo_bench.campaign.spec import Campaign
+from qubo_bench.sandbox.factory import build_component
 
 __all__ = ["Plan", "plan_runs"]
 
@@ -45,7 +45,7 @@ class Plan:
 
 
 def _orienter_dims(spec) -> tuple | None:
-    return getattr(build_solver(spec.kind, spec.name, spec.params), "dims", None)
+    return getattr(build_component(spec.kind, spec.name, spec.params), "dims", None)
 
 
 def _run_settings(spec, n: int, cache: dict) -> tuple:
@@ -55,7 +55,7 @@ def _run_settings(spec, n: int, cache: dict) -> tuple:
     settings = spec.at_n(n)
     key = (spec.label, n)
     if key not in cache:
-        solver = build_solver(spec.kind, spec.name, settings["params"])
+        solver = build_component(spec.kind, spec.name, settings["params"])
         cache[key] = solver_key_params(solver, settings["params"])
     return settings["params"], cache[key], settings["time_limit"], settings["hard_limit"]
 

@@ -19,7 +19,7 @@ from qubo_bench.campaign.budgets import is_size_rule, parse_size_rule
 from qubo_bench.campaign.grid import expand_grid
 from qubo_bench.campaign.keys import canonical_json, solver_key_params
 from qubo_bench.campaign.spec import (INSTANCE_SEED_BOUND, RANDOM_ISING, SOLVER_SEED_BOUND, Campaign, InstanceSpec,
-                                      SolverSpec, default_hard_limit, resolve_budget)
+                                      SolverSpec, resolve_budget)
 from qubo_bench.campaign.toml_locations import ErrorContext
 from qubo_bench.errors import InputError
 
@@ -191,7 +191,8 @@ def _parse_instances(ctx, entries, base_dir) -> list:
 
 
 def _parse_solvers(ctx, entries, table, defaults) -> list:
-    from qubo_bench.campaign.factory import build_solver
+    from qubo_bench.sandbox.factory import build_component
+    from qubo_bench.sandbox.limits import hard_limit as hard_limit_of
 
     kind = "solver" if table == "solvers" else "orienter"
     specs = []
@@ -210,7 +211,7 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
             if "hard_limit" in entry or defaults["hard_limit"]:
                 hard_limit = float(entry.get("hard_limit", defaults["hard_limit"]))
             elif time_limit is not None:
-                hard_limit = default_hard_limit(time_limit)
+                hard_limit = hard_limit_of(time_limit)
         if time_limit is not None and hard_limit is not None and hard_limit < time_limit:
             raise ctx.error(f"hard_limit {hard_limit} is below time_limit {time_limit}", table, index, "hard_limit")
         families = tuple(entry["families"]) if "families" in entry else None
@@ -226,7 +227,7 @@ def _parse_solvers(ctx, entries, table, defaults) -> list:
         points = expand_grid(ctx, entry.get("params", {}), entry.get("grid", {}), table, index)
         for params in points:
             try:
-                solver = build_solver(kind, entry["name"], params)
+                solver = build_component(kind, entry["name"], params)
             except (InputError, ValueError, TypeError) as exc:
                 key = "params" if ("parameter" in str(exc) and params) else "name"
                 raise ctx.error(str(exc), table, index, key) from None
@@ -279,7 +280,7 @@ def _size_rule(ctx, value, table, index, key, *, limit: bool):
 
 def _check_size_rules(ctx, kind, name, params, budget, time_limit, hard_limit, table, index) -> None:
     """Every size-dependent value at the sizes that matter: positive limits, parameters the solver takes."""
-    from qubo_bench.campaign.factory import build_solver
+    from qubo_bench.sandbox.factory import build_component
 
     sizes = sorted({n for rule in budget.values() for n in rule.sample_sizes()})
     for n in sizes:
@@ -292,7 +293,7 @@ def _check_size_rules(ctx, kind, name, params, budget, time_limit, hard_limit, t
             raise ctx.error(f"hard_limit {resolved['hard_limit']:g} is below time_limit {resolved['time_limit']:g} "
                             f"at n = {n}", table, index, "hard_limit" if "hard_limit" in budget else "time_limit")
         try:
-            build_solver(kind, name, resolved["params"])
+            build_component(kind, name, resolved["params"])
         except (InputError, ValueError, TypeError) as exc:
             bad = next((k for k in budget if k not in ("time_limit", "hard_limit")), None)
             raise ctx.error(f"at n = {n}: {exc}", table, index, f"params.{bad}" if bad else "params") from None

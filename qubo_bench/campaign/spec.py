@@ -9,18 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = ["Campaign", "InstanceSpec", "SolverSpec", "RANDOM_ISING", "INSTANCE_SEED_BOUND", "SOLVER_SEED_BOUND",
-           "default_hard_limit", "resolve_budget"]
+           "resolve_budget"]
 
 #: Built-in synthetic family: random dense Ising problems without geometry (for solver tests).
 RANDOM_ISING = "random_ising"
 #: Seeds are stored as SQLite integers (signed 64 bits); solvers take seeds below 2**32.
 INSTANCE_SEED_BOUND = 2**63
 SOLVER_SEED_BOUND = 2**32
-
-
-def default_hard_limit(time_limit: float) -> float:
-    """The hard limit of an entry that gives none (nor does the campaign): twice the limit plus 10 s."""
-    return 2.0 * time_limit + 10.0
 
 
 def resolve_budget(budget: dict, params: dict, time_limit, hard_limit, n: int) -> dict:
@@ -33,8 +28,8 @@ def resolve_budget(budget: dict, params: dict, time_limit, hard_limit, n: int) -
     params : dict
         The fixed parameters.
     time_limit, hard_limit : float or None
-        The fixed limits (None where ``budget`` gives them; a missing hard limit is
-        :func:`default_hard_limit` of the time limit).
+        The fixed limits (None where ``budget`` gives them; a missing hard limit is the
+        sandbox's rule :func:`qubo_bench.sandbox.limits.hard_limit` of the time limit).
 
     Returns
     -------
@@ -45,7 +40,11 @@ def resolve_budget(budget: dict, params: dict, time_limit, hard_limit, n: int) -
     resolved.update({k: rule.at(n) for k, rule in budget.items() if k not in ("time_limit", "hard_limit")})
     limit = budget["time_limit"].at(n) if "time_limit" in budget else time_limit
     hard = budget["hard_limit"].at(n) if "hard_limit" in budget else hard_limit
-    return {"params": resolved, "time_limit": limit, "hard_limit": default_hard_limit(limit) if hard is None else hard}
+    if hard is None:
+        from qubo_bench.sandbox.limits import hard_limit
+
+        hard = hard_limit(limit)
+    return {"params": resolved, "time_limit": limit, "hard_limit": hard}
 
 
 @dataclass(frozen=True)
@@ -157,7 +156,7 @@ class Campaign:
         The file it came from (``<default>`` for the embedded one).
     setup_limit : float or None
         Seconds a worker may take to start and warm a solver up (None: the sandbox default,
-        :data:`~qubo_bench.campaign.sandbox.DEFAULT_SETUP_LIMIT`).
+        :data:`~qubo_bench.sandbox.limits.DEFAULT_SETUP_LIMIT`).
     """
 
     name: str

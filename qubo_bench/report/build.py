@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass
 
 from qubo_bench import scoring
+from qubo_bench.results.scored import ScoredResults, read_scored
 from qubo_bench.report import certificate_tables, curves, overview, tables
 from qubo_bench.report.figures import write_curve, write_panels
 from qubo_bench.report.writers import short_labels, to_markdown, write_table
@@ -19,8 +20,8 @@ __all__ = ["Results", "load_results", "build_report", "CURVE_FUNCTIONS"]
 
 
 @dataclass
-class Results(scoring.ScoredResults):
-    """A results store, read and scored (:class:`qubo_bench.scoring.ScoredResults`), with the
+class Results(ScoredResults):
+    """A results store, read and scored (:class:`qubo_bench.results.scored.ScoredResults`), with the
     :func:`scoring.solver_instance_table` rows as ``pairs``, and ``by_size``: whether some solver's
     budget follows n (:func:`scoring.budget_varies_with_size`), so tables and figures show the size."""
 
@@ -29,7 +30,7 @@ class Results(scoring.ScoredResults):
 
 
 def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
-    """Read the store at ``db`` and score it (:func:`qubo_bench.scoring.read_scored`).
+    """Read the store at ``db`` and score it (:func:`qubo_bench.results.scored.read_scored`).
 
     Parameters
     ----------
@@ -40,7 +41,7 @@ def load_results(db, *, references=None, n_boot=200, seed=0) -> Results:
     n_boot, seed : int
         Bootstrap resamples and seed for the TTS99 intervals.
     """
-    read = scoring.read_scored(db, references=references, require_runs=True)
+    read = read_scored(db, references=references, require_runs=True)
     pairs = scoring.solver_instance_table(read.scored, n_boot=n_boot, seed=seed)
     return Results(read.runs, read.instances, read.environments, read.scored, read.optima, pairs,
                    scoring.budget_varies_with_size(read.runs))
@@ -152,9 +153,25 @@ def _draw_figures(results: Results, figure_dir) -> tuple:
     return paths, drawn
 
 
+def _beside(table_lines: list, figure: str) -> list:
+    """A Markdown table with a figure beside it (an HTML table of two cells; GitHub renders the
+    Markdown inside the first)."""
+    return (["<table><tr><td valign=\"top\">", ""] + table_lines
+            + ["", f"</td><td valign=\"top\"><img src=\"{figure}\" width=\"420\" alt=\"key figure\"></td>"
+                   "</tr></table>", ""])
+
+
 def _overview_lines(results: Results, key_figure: str, shown: dict) -> tuple:
-    """The overview section (Markdown lines) and its long-form table."""
+    """The overview section (Markdown lines) and its long-form table.
+
+    Over the QUBO solvers' runs; a store of orienter runs only (the real-mesh orientation campaign)
+    gets the orienter comparison's overview instead (:func:`_orienter_overview_lines`).
+    """
     cells = overview.winner_cells(overview.cell_rows(results.scored))
+    if not cells:
+        orienter = _orienter_overview_lines(results)
+        if orienter is not None:
+            return orienter
     table = overview.overview_table(cells)
     instance_rows = scoring.instance_table(results.scored, results.instances, results.optima)
     lines = ["## Overview", "",
@@ -162,11 +179,29 @@ def _overview_lines(results: Results, key_figure: str, shown: dict) -> tuple:
              "time to E* (wall clock), then the median gap; the margin is to the runner-up, in the first of "
              "these where the two differ ([all numbers](tables/overview.csv)).", ""]
     if cells:
-        lines += ["<table><tr><td valign=\"top\">", ""] + overview.overview_pivot_lines(cells, shown=shown)
-        lines += ["", f"</td><td valign=\"top\"><img src=\"figures/{key_figure}.png\" width=\"420\" "
-                      f"alt=\"{key_figure}\"></td></tr></table>", ""]
+        lines += _beside(overview.overview_pivot_lines(cells, shown=shown), f"figures/{key_figure}.png")
     lines += ["- " + overview.argmin_line(instance_rows), ""]
     return lines, table
+
+
+def _orienter_overview_lines(results: Results):
+    """The overview of the orienter comparison, or None when the store has none to compare."""
+    from qubo_bench.orienter_names import DEFAULT_ORIENTER, ENERGY_ORIENTERS
+    from qubo_bench.report.orient_cases import case_table
+    from qubo_bench.results.orienter_runs import orienter_rows
+
+    rows = [r for r in orienter_rows(results.runs, results.instances) if r["K"] is not None]
+    if not rows:
+        return None
+    _, orienters = case_table(rows)
+    cells = overview.orienter_cells(rows, orienters)
+    lines = ["## Overview", "",
+             "The most accurate orienter of each family at each patch count K (mean area-weighted accuracy over "
+             "the meshes and seeds; open3d up to a global flip), and its margin to the runner-up "
+             f"([all numbers](tables/orient_overview.csv)). The default is `{DEFAULT_ORIENTER}`.", ""]
+    lines += _beside(overview.overview_pivot_lines(cells, size_header="K ="), "orient_real.png")
+    lines += ["- " + overview.energy_argmin_line(results.runs, ENERGY_ORIENTERS[0]), ""]
+    return lines, overview.orienter_overview_table(cells)
 
 
 def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=True,
@@ -250,6 +285,12 @@ def build_report(db, out_dir, *, references=None, n_boot=200, seed=0, gallery=Tr
     written["figures"] += scale_part["figures"]
     written["tables"] += scale_part["tables"]
     lines += scale_part["lines"]
+    from qubo_bench.report.orient_section import orient_sections
+
+    orient_part = orient_sections(results.runs, results.instances, out_dir)
+    written["figures"] += orient_part["figures"]
+    written["tables"] += orient_part["tables"]
+    lines += orient_part["lines"]
     if gallery_lines:
         lines += ["## Galleries", ""] + gallery_lines
     lines += ["## What the campaign was", ""] + tables.campaign_setup(results.runs, results.instances) + [""]
