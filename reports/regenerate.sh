@@ -8,7 +8,7 @@ db=reports/default/results.sqlite
 mkdir -p reports/default
 rm -f "$db" "$db-wal" "$db-shm"           # a fresh campaign, not a resumed one
 rm -rf reports/default/tables reports/default/figures reports/default/gallery reports/reproduce
-qubo-bench run --db "$db" --quiet --bounds
+python -m qubo_bench run --db "$db" --quiet --bounds
 python -c "import sqlite3, sys; c = sqlite3.connect(sys.argv[1]); c.execute('PRAGMA wal_checkpoint(TRUNCATE)'); c.close()" "$db"
-qubo-bench report --db "$db" -o reports/default
-qubo-bench reproduce -o reports/reproduce
+python -m qubo_bench report --db "$db" -o reports/default
+python -m qubo_bench reproduce -o reports/reproduce

@@ -9,6 +9,7 @@ import pytest
 from qubo_bench.sandbox.environment import environment_info
 from qubo_bench.results.store import ResultStore
 from qubo_bench.report import scale
+from qubo_bench.scoring.sizes import nominal_size
 from qubo_bench.report.build import build_report, load_results
 
 SCALE = 100.0  # energy scale of every synthetic instance
@@ -23,7 +24,7 @@ def _run(**fields):
 
 
 def test_nominal_size_rounds_to_1_2_3_5_steps_in_log_scale():
-    assert [scale.nominal_size(n) for n in (96, 104, 939, 945, 1001, 2816, 3002, 9380, 10010, 20, 480)] == [
+    assert [nominal_size(n) for n in (96, 104, 939, 945, 1001, 2816, 3002, 9380, 10010, 20, 480)] == [
         100, 100, 1000, 1000, 1000, 3000, 3000, 10000, 10000, 20, 500]
 
 

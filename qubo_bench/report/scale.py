@@ -34,7 +34,6 @@ from qubo_bench.values import is_missing
 __all__ = [
     "SCALE_CAMPAIGN_PREFIX",
     "TARGETS",
-    "nominal_size",
     "is_rule_skip",
     "scale_runs",
     "time_to_target",

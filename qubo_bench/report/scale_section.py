@@ -14,6 +14,7 @@ from qubo_bench.report.curves_data import Curve
 from qubo_bench.report.figures import draw_panels, write_panels
 from qubo_bench.report.writers import Column, Table, to_markdown, write_table
 from qubo_bench.scoring.certificates import CERTIFIED_RTOL
+from qubo_bench.scoring.sizes import nominal_size
 from qubo_bench.values import text_cell
 
 __all__ = ["scale_sections", "draw_time_to_target", "plot_time_to_target", "best_energy_table", "winner_table", "gap_table"]
@@ -145,7 +146,7 @@ def scale_sections(scored_runs, instances, out_dir, *, prefix: str = scale.SCALE
               "every run; hard: at most one solver reached E* in any run; mixed: in between. The certificate "
               "is the stored lower bound (`run --bounds`); without one, E* is only the best energy found.", ""]
     lines += _difficulty_lines(scale.difficulty_rows(best, runs)) + [""]
-    sizes = sorted({scale.nominal_size(int(r["n"])) for r in runs})
+    sizes = sorted({nominal_size(int(r["n"])) for r in runs})
     for target in scale.TARGETS:
         curves = [scale.time_to_target_curve(runs, size, target) for size in sizes]
         name, title = f"time_to_target_{scale.target_name(target)}", scale.target_title(target)
