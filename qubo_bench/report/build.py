@@ -120,10 +120,14 @@ def _summary_lines(results: Results, summary_rows) -> list:
         lines.append("- Highest mean ground-truth accuracy per family: " + "; ".join(
             f"{family} {shown[solver]} ({accuracy:.3f})" for family, (solver, accuracy) in sorted(best.items()))
             + ".")
-    finished = [run["finished_at"] for run in results.runs if run.get("finished_at")]
+    finished = [run for run in results.runs if run.get("finished_at")]
     if finished:
-        lines.append(f"- Runs recorded over {max(finished) - min(finished):.0f} s of wall time (first to last "
-                     "finished run).")
+        first_start = min(run["finished_at"] - (run.get("wall_time") or 0.0) for run in finished)
+        span = max(run["finished_at"] for run in finished) - first_start
+        assembly = sum(row["assembly_time"] for row in assembly_rows(results))
+        lines.append(f"- Time on the machine that ran it: {span / 60:.1f} min from the first run's start to the last "
+                     f"run's end (wall clock, all workers), after {assembly / 60:.1f} min of assembling the "
+                     f"{len(results.instances)} instances (the sum of their recorded assembly times).")
     return lines
 
 
