@@ -139,7 +139,7 @@ def test_margin_texts():
         return {"reached": reached, "median_time_to_best": time, "median_gap": gap, "solver": solver}
 
     assert overview.margin_text(row(1.0, 0.1, 0.0), row(1.0, 0.5, 0.0)) == "×5 faster to E*"
-    assert overview.margin_text(row(1.0, 0.1, 0.0), row(1.0, 0.102, 0.0)) == "tie (same share at E*, same time)"
+    assert overview.margin_text(row(1.0, 0.1, 0.0), row(1.0, 0.102, 0.0)) == "tied on share and time"
     assert overview.margin_text(row(0.0, float("inf"), 1e-3), row(0.0, float("inf"), 5e-3)) == \
         "median gap 0.001 vs 0.005"
     assert overview.margin_text(row(1.0, 0.1, 0.0), None) == "no other solver"

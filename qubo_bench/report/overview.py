@@ -80,7 +80,7 @@ def margin_text(winner: dict, runner_up: dict | None) -> str:
             return f"×{r_time / w_time:.3g} faster to E*"
         if w_time == 0 < r_time:
             return f"E* at once, runner-up after {text_cell(r_time)} s"
-        return "tie (same share at E*, same time)"
+        return "tied on share and time"
     w_gap, r_gap = winner["median_gap"], runner_up["median_gap"]
     return f"median gap {text_cell(w_gap, '.2g')} vs {text_cell(r_gap, '.2g')}"
 
