@@ -170,6 +170,16 @@ def test_legends_never_cover_the_axes(kind):
     assert fig.legends and not any(ax.get_legend() for ax in fig.axes)
 
 
+def test_long_labels_go_under_the_axes_whole():
+    curve = _crowded_curve("line", 3)
+    for series in curve.series:
+        series.label = "gaps2d (gap width in units of the mean edge length)"[: 40 + len(curve.series)] + series.label
+    fig = draw_curve(curve)
+    _check_layout(fig)
+    legend_box = fig.legends[0].get_window_extent(fig.canvas.get_renderer())
+    assert legend_box.y1 <= fig.axes[0].get_window_extent(fig.canvas.get_renderer()).y0
+
+
 def test_panel_legend_is_outside_every_panel():
     fig = draw_panels([_crowded_curve("step"), _crowded_curve("line", 4), _crowded_curve("step", 6)], "Panels")
     _check_layout(fig)

@@ -130,8 +130,9 @@ def draw_panels(curves, title: str, *, plot=None) -> Figure:
 
 
 def legend_overlaps(fig: Figure) -> list:
-    """The (legend, axes) pairs of ``fig`` whose boxes overlap, drawn as saved: [] when no legend
-    covers any axes' data area. Used by the figure tests."""
+    """The (legend, axes) pairs of ``fig`` whose boxes overlap, drawn as saved, and (legend, None)
+    for a legend cut off at the figure's edge: [] when every legend is whole and covers no axes'
+    data area. Used by the figure tests."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
@@ -141,6 +142,8 @@ def legend_overlaps(fig: Figure) -> list:
     overlaps = []
     for legend in legends:
         box = legend.get_window_extent(renderer)
+        if box.x0 < fig.bbox.x0 - 1 or box.x1 > fig.bbox.x1 + 1 or box.y0 < fig.bbox.y0 - 1:
+            overlaps.append((legend, None))  # cut off at the figure's edge
         for ax in fig.axes:
             if ax.axison and box.overlaps(ax.get_window_extent(renderer)):
                 overlaps.append((legend, ax))
@@ -166,8 +169,13 @@ def finish_axes(fig: Figure, ax, curve: Curve, *, legend: bool = True, note: boo
         add_note(fig, curve.note)
 
 
+#: Labels longer than this (characters) put the legend under the axes instead of at their right.
+LONG_LABEL = 28
+
+
 def outside_legend(fig: Figure, axes) -> None:
-    """One legend for ``axes`` (their labelled artists, each label once), outside them at the right.
+    """One legend for ``axes`` (their labelled artists, each label once), outside them at the right
+    (under them, in columns, when a label is longer than :data:`LONG_LABEL`).
 
     Constrained layout makes room for it, so the axes shrink and the legend never covers data.
     """
@@ -177,7 +185,14 @@ def outside_legend(fig: Figure, axes) -> None:
             if label not in labels:
                 handles.append(handle)
                 labels.append(label)
-    if handles:
+    if not handles:
+        return
+    if max(len(label) for label in labels) > LONG_LABEL:
+        # Long labels would leave no room for the axes at the right: under them, in columns.
+        width = max(len(label) for label in labels) + 6  # characters per column, with the marker
+        columns = max(1, min(3, len(labels), int(fig.get_figwidth() * 13) // width))
+        fig.legend(handles, labels, loc="outside lower center", ncols=columns, fontsize="small", frameon=False)
+    else:
         fig.legend(handles, labels, loc="outside right upper", fontsize="small", frameon=False)
 
 
