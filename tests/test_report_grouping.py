@@ -143,6 +143,10 @@ def test_margin_texts():
     assert overview.margin_text(row(0.0, float("inf"), 1e-3), row(0.0, float("inf"), 5e-3)) == \
         "median gap 0.001 vs 0.005"
     assert overview.margin_text(row(1.0, 0.1, 0.0), None) == "no other solver"
+    failed = [{"family": "f", "size": 100, "solver": name, "runs": 3, "instances": 1, "reached": 0.0,
+               "median_time_to_best": float("inf"), "median_gap": float("nan")} for name in ("a", "b")]
+    (cell,) = overview.winner_cells(failed)
+    assert cell["winner"] is None and cell["margin"] == "no solver returned a solution"
 
 
 def _crowded_curve(kind, k=9):

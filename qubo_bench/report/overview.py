@@ -107,6 +107,13 @@ def winner_cells(rows) -> list:
     for (family, size), members in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1])):
         ranked = sorted(members, key=solver_rank)
         winner, runner = ranked[0], (ranked[1] if len(ranked) > 1 else None)
+        if not any(r["reached"] > 0 or not math.isnan(r["median_gap"]) for r in members):
+            # No solver returned a solution here (declines, hard timeouts): nobody wins.
+            out.append({"family": family, "size": size, "instances": max(r["instances"] for r in members),
+                        "winner": None, "reached": 0.0, "median_time_to_best": math.inf, "median_gap": math.nan,
+                        "runner_up": None, "runner_up_reached": math.nan, "runner_up_time": math.nan,
+                        "margin": "no solver returned a solution"})
+            continue
         out.append({
             "family": family, "size": size, "instances": max(r["instances"] for r in members),
             "winner": winner["solver"], "reached": winner["reached"],
@@ -137,6 +144,8 @@ def overview_table(cells) -> Table:
 
 
 def _cell_text(cell, shown) -> str:
+    if cell["winner"] is None:
+        return f"— ({cell['margin']})"
     runner = shown.get(cell["runner_up"], cell["runner_up"])
     return f"**{shown.get(cell['winner'], cell['winner'])}** ({cell['margin']}" + (f", over {runner})" if runner else ")")
 

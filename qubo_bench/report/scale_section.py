@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 
+from matplotlib.ticker import NullFormatter
+
 from qubo_bench.report import scale
 from qubo_bench.report.curves_data import Curve
 from qubo_bench.report.figures import draw_panels, write_panels
@@ -26,6 +28,7 @@ def plot_time_to_target(ax, curve: Curve, styles: dict) -> None:
         color, _ = styles[s.label]
         ax.step(s.x, s.y, where="post", color=color, label=s.label, lw=1.8)
     ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(NullFormatter())  # a panel spanning less than a decade labels its minor ticks
     ax.set_ylim(*(curve.ylim or (-0.02, 1.02)))
 
 
