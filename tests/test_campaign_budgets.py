@@ -114,7 +114,7 @@ def _prepared(n, key):
 def test_plan_resolves_the_budget_per_instance_and_keys_runs_by_it():
     campaign = parse_campaign(CAMPAIGN, path="b.toml")
     (spec,) = campaign.solvers
-    assert spec.label == "descent" and spec.time_limit is None and set(spec.budget) == {"time_limit", "restarts"}
+    assert spec.label == "descent" and spec.time_limit is None and set(spec.per_n) == {"time_limit", "restarts"}
     plan = plan_runs(campaign, [_prepared(3, "small"), _prepared(6, "large")])
     settings = {(t["instance_key"], t["seed"]): (t["time_limit"], t["hard_limit"], t["key_params"]) for t in plan.tasks}
     assert settings[("small", 0)] == (0.4, hard_limit(0.4), {"restarts": 2})

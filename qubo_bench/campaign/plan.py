@@ -50,7 +50,7 @@ def _orienter_dims(spec) -> tuple | None:
 
 def _run_settings(spec, n: int, cache: dict) -> tuple:
     """(params, key_params, time_limit, hard_limit) of ``spec`` on ``n`` variables."""
-    if not spec.budget:
+    if not spec.per_n:
         return spec.params, spec.key_params, spec.time_limit, spec.hard_limit
     settings = spec.at_n(n)
     key = (spec.label, n)
@@ -80,7 +80,7 @@ def plan_runs(campaign: Campaign, prepared: list) -> Plan:
             params, key_params, time_limit, hard_limit = _run_settings(spec, inst.n, key_params_cache)
             for seed in spec.seeds:
                 plan.tasks.append({
-                    "run_key": run_key(inst.key, spec.kind, spec.name, key_params, seed, time_limit),
+                    "run_key": run_key(inst.key, spec.kind, spec.name, key_params, seed, time_limit, spec.budget),
                     "campaign": campaign.name,
                     "instance_key": inst.key,
                     "instance": inst.spec.label,
@@ -94,6 +94,7 @@ def plan_runs(campaign: Campaign, prepared: list) -> Plan:
                     "key_params": key_params,
                     "seed": seed,
                     "time_limit": time_limit,
+                    "budget": spec.budget,
                     "hard_limit": hard_limit,
                     "warmup": campaign.warmup,
                 })

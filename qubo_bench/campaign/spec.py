@@ -95,9 +95,13 @@ class SolverSpec:
         ``budget`` gives it or it follows a size-dependent time limit.
     max_n, min_n : int or None
         Skip rules on the number of variables.
+    budget : {"work", "time"}
+        ``work`` (default): the run ends on the solver's work budget, ``time_limit`` is a
+        safety net and the outcome does not depend on the load. ``time``: the solver searches
+        until ``time_limit`` (:data:`solvers.base.BUDGETS`).
     families, dims : tuple or None
         Skip rules: run only on these families / dimensions.
-    budget : dict
+    per_n : dict
         The size-dependent values, ``{key: SizeRule}`` (``time_limit``, ``hard_limit`` or
         parameter names; :mod:`qubo_bench.campaign.budgets`), resolved per instance by :meth:`at_n`.
         ``params`` and ``key_params`` hold the fixed parameters only, and ``label`` names the
@@ -116,11 +120,12 @@ class SolverSpec:
     min_n: int | None = None
     families: tuple | None = None
     dims: tuple | None = None
-    budget: dict = field(default_factory=dict)
+    budget: str = "work"
+    per_n: dict = field(default_factory=dict)
 
     def at_n(self, n: int) -> dict:
         """``{"params", "time_limit", "hard_limit"}`` of a run on ``n`` variables."""
-        return resolve_budget(self.budget, self.params, self.time_limit, self.hard_limit, n)
+        return resolve_budget(self.per_n, self.params, self.time_limit, self.hard_limit, n)
 
     def skip_reason(self, *, n: int, family: str, dim: int | None) -> str | None:
         """Why this solver does not run on an instance (the rule, the same for every instance it

@@ -8,7 +8,7 @@ the report's key figure beside the table.
   solvers' runs (orienters have no energy to minimise).
 - The **main metric** ranks the solvers of a cell: the share of their runs that reach E* (within the
   scoring tolerance), then the median time to E* over the runs that reached it (read from the
-  anytime traces, :func:`qubo_bench.report.scale.time_to_target`; wall-clock seconds), then the
+  anytime traces, :func:`qubo_bench.scoring.traces.time_to_target`; wall-clock seconds), then the
   median gap. The same ranking as the scale section's winners (:func:`qubo_bench.report.scale.solver_rank`).
 - The **margin** is the first of these in which the winner and the runner-up differ: percentage
   points of runs at E*, a speed ratio to E*, or the two median gaps.
@@ -21,9 +21,10 @@ from collections import defaultdict
 
 import numpy as np
 
-from qubo_bench.report.scale import solver_rank, time_to_target
+from qubo_bench.report.scale import solver_rank
 from qubo_bench.report.writers import Column, Table
 from qubo_bench.scoring.sizes import nominal_size
+from qubo_bench.scoring.traces import time_to_target
 from qubo_bench.values import is_missing, text_cell
 
 __all__ = ["cell_rows", "winner_cells", "margin_text", "overview_table", "overview_pivot_lines", "argmin_line",

@@ -14,6 +14,8 @@ import sys
 
 from qubo_bench.results.scored import read_scored
 from qubo_bench.errors import InputError
+from qubo_bench.scoring.aggregation import run_read_statistics
+from qubo_bench.scoring.traces import run_budget, setup_time, time_to_target
 from qubo_bench.values import csv_cell, json_safe
 
 __all__ = ["EXPORT_COLUMNS", "export_rows", "export_results"]
@@ -22,7 +24,8 @@ __all__ = ["EXPORT_COLUMNS", "export_rows", "export_results"]
 EXPORT_COLUMNS = (
     "instance", "family", "dim", "n", "solver", "kind", "solver_name", "params", "seed", "status",
     "message", "energy", "reference_energy", "reference_proven", "gap", "reached", "wall_time",
-    "time_limit", "proven_optimal", "lower_bound", "accuracy", "accuracy_up_to_flip", "truth_mismatch",
+    "time_limit", "budget", "setup_time", "time_to_target", "read_success_probability", "tts99_reads",
+    "proven_optimal", "lower_bound", "accuracy", "accuracy_up_to_flip", "truth_mismatch",
     "instance_key", "run_key", "campaign", "environment_id", "finished_at", "spins", "trace", "info",
 )
 
@@ -43,6 +46,10 @@ def export_rows(db_path, *, references=None) -> list:
         ref = optima.get(run["instance_key"])
         row = {column: run.get(column) for column in EXPORT_COLUMNS}
         row["reference_proven"] = None if ref is None else ref.proven
+        if run.get("kind", "solver") == "solver":
+            row["budget"], row["setup_time"] = run_budget(run), setup_time(run)
+            row["time_to_target"] = time_to_target(run)
+            row["read_success_probability"], row["tts99_reads"] = run_read_statistics(run)
         rows.append(row)
     return rows
 
