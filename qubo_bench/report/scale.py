@@ -71,6 +71,17 @@ def scale_runs(scored_runs, prefix: str = SCALE_CAMPAIGN_PREFIX) -> list:
             and r.get("kind", "solver") == "solver" and not is_rule_skip(r)]
 
 
+def target_name(target: float) -> str:
+    """``best`` for E* itself, ``1pct`` for within 1 %: the file-name part of a target."""
+    return "best" if target == 0 else f"{target * 100:g}pct"
+
+
+def target_title(target: float) -> str:
+    """``Share of runs that reach E*`` (or get within x of it), against time."""
+    what = "reach E*" if target == 0 else f"get within {target:.0%} of E*"
+    return f"Share of runs that {what}, against time, per size"
+
+
 def time_to_target_curve(runs, size: int, target: float) -> Curve:
     """Share of runs within ``target`` of E* against time, per solver, at one nominal size.
 
