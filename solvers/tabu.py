@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from solvers._params import check_int
+from solvers.params import check_int
 from solvers.dimod_sampling import SamplerSolver, random_states
 from solvers.memory import require_memory
 

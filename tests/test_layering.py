@@ -96,7 +96,7 @@ def test_the_walk_sees_the_packages():
 #: its longest matching prefix; the package ``qubo_bench`` itself is on the lowest.
 FLOORS = [
     ("errors", ["qubo_bench", "qubo_bench.errors", "qubo_bench.values", "qubo_bench.extras", "qubo_bench.paths",
-                "qubo_bench.orienter_names"]),
+                "qubo_bench.orienter_names", "qubo_bench.solver_template"]),
     ("instance", ["qubo_bench.instance", "qubo_bench.mesh_measures", "qubo_bench.mesh_formats",
                   "qubo_bench.geometry_io", "qubo_bench.real_meshes"]),
     ("patches", ["qubo_bench.patches", "qubo_bench.orientation", "qubo_bench.generators"]),

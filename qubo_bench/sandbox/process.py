@@ -207,7 +207,11 @@ class Sandbox:
         except TimeoutError:
             elapsed = time.monotonic() - started
             self.kill()
+            from solvers.harness import overrun_seconds
+
+            over = overrun_seconds(elapsed, task.get("time_limit"))
             return {"status": "timeout", "wall_time": elapsed, "environment": self.environment,
+                    "info": {} if over is None else {"overrun_seconds": over},
                     "message": f"killed after {elapsed:.3g} s (hard wall-clock limit {task['hard_limit']:g} s)"}
         except (_Killed, EOFError):
             return self._died("during the run")
