@@ -170,6 +170,7 @@ def test_documented_example_parses(tmp_path):
     for name in ("meshes/a.obj", "bunny.ply", "data/bqp50.txt"):  # the files it names, empty
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text("")
+    (tmp_path / "refs.csv").write_text("instance,value,source,proven\n")  # its reference values, none
     example = example.replace("my_package.solvers:TabuSolver", "campaign_solvers:InstantSolver")
     campaign = parse_campaign(example, path="example.toml", base_dir=str(tmp_path))
     assert campaign.references == ("exhaustive", "neal")

@@ -3,7 +3,7 @@
 assembly and solvers are the numerical core and import nothing above them. Inside ``qubo_bench``
 the modules sit on floors, one ordered list (:data:`FLOORS`), and every import points down or
 stays on its floor: errors → instance → patches → energy_model → scoring → results → orienters →
-sandbox → campaign → report → reproduce → commands. The report reads a results store and runs
+sandbox → campaign → library → report → reproduce → commands. The report reads a results store and runs
 nothing (no campaign runner, no solver, not the paper's reproduction); no module imports itself
 through a chain of others.
 """
@@ -105,7 +105,8 @@ FLOORS = [
     ("results", ["qubo_bench.results"]),
     ("orienters", ["qubo_bench.orienters"]),
     ("sandbox", ["qubo_bench.sandbox"]),
-    ("campaign", ["qubo_bench.campaign", "qubo_bench.library"]),
+    ("campaign", ["qubo_bench.campaign"]),
+    ("library", ["qubo_bench.library"]),
     ("report", ["qubo_bench.report"]),
     ("reproduce", ["qubo_bench.reproduce"]),
     ("commands", ["qubo_bench.commands", "qubo_bench.cli", "qubo_bench.__main__"]),
@@ -138,7 +139,8 @@ def _upward_imports(graph) -> list:
 def test_every_module_of_qubo_bench_has_a_floor():
     assert [m for m in MODULES if m.startswith("qubo_bench") and floor_of(m) is None] == []
     assert [name for name, _ in FLOORS] == ["errors", "instance", "patches", "energy_model", "scoring", "results",
-                                            "orienters", "sandbox", "campaign", "report", "reproduce", "commands"]
+                                            "orienters", "sandbox", "campaign", "library", "report", "reproduce",
+                                            "commands"]
 
 
 def test_every_import_points_down():

@@ -109,6 +109,20 @@ def test_building_twice_gives_byte_identical_files(tmp_path, tiny_spec, built):
             assert a.read() == b.read(), name
 
 
+def test_an_interrupted_build_resumes_from_the_files_it_wrote(tmp_path, tiny_spec, built, capsys):
+    import shutil
+
+    again = tmp_path / "again"
+    shutil.copytree(built, again)
+    os.remove(again / "manifest.json")  # as if the build had stopped before its manifest
+    os.remove(again / "gaps2d-n10-s0.mqlib")  # and before this instance's last file
+    assert main(["library", "build", tiny_spec, "-o", str(again), "--max-n", "100", "--formats", "orlib,bqm"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("files kept from an earlier build") == 2  # gaps2d-n10-s0 is built again
+    for name in os.listdir(built):
+        assert (again / name).read_bytes() == open(os.path.join(built, name), "rb").read(), name
+
+
 def test_the_files_hold_one_problem_and_its_truth(built):
     from solvers.formats import read_bqm, read_energy_npz, read_mqlib, read_orlib
 
@@ -243,3 +257,14 @@ def test_update_refuses_a_library_whose_energy_file_changed(tmp_path, built, cap
     npz.write_bytes(bytes(data))
     assert main(["library", "update", str(library), "--db", db]) == 2
     assert "library verify" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["library"], "needs an action"),
+    (["library", "verify", "/nonexistent/dir"], "no such library directory"),
+    (["library", "build", "/nonexistent/spec.toml", "-o", "/tmp/x"], "no such library spec"),
+])
+def test_library_command_errors_are_one_line(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]

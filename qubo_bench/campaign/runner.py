@@ -77,8 +77,7 @@ def _stored_row(task: dict, result: dict, store) -> dict:
     row["params"] = canonical_json(task["key_params"])
     row.update({k: v for k, v in result.items() if k != "environment"})
     if task["kind"] == "solver":  # every solver row says its budget, killed runs and rule skips too
-        row["budget"] = task.get("budget", "work")
-        row["info"] = {**(row.get("info") or {}), "budget": row["budget"]}
+        row["info"] = {**(row.get("info") or {}), "budget": task.get("budget", "work")}
     if result.get("environment"):
         row["environment_id"] = store.record_environment(result["environment"])
     return row
@@ -122,7 +121,8 @@ def run_campaign(campaign: Campaign, store, executor, *, progress: bool = True, 
             prepared.append(inst)
     prepare_time = time.monotonic() - began
     if campaign.reference_values is not None:
-        from qubo_bench.results.reference_values import match_reference_values, store_reference_values
+        from qubo_bench.campaign.reference_values import match_reference_values
+        from qubo_bench.results.reference_values import store_reference_values
 
         records = {inst.key: inst.record() for inst in prepared}
         store_reference_values(store.path, match_reference_values(campaign.reference_rows, records,

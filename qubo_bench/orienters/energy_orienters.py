@@ -15,10 +15,11 @@ from qubo_bench.orienter_names import ENERGY_ORIENTERS
 from qubo_bench.orienters.base import Orienter
 from qubo_bench.orienters.ray_visibility import RAY_BUDGET
 from qubo_bench.sign_aware import (
-    DEFAULT_LAMBDA, DEFAULT_MU, DEFAULT_PRIOR_POINTS, transparency, transparency_gate, vote_significance,
+    DEFAULT_LAMBDA, DEFAULT_MU, DEFAULT_PRIOR_POINTS, NEGLIGIBLE_FIELD, field_weight, transparency, transparency_gate,
+    vote_significance,
 )
 
-__all__ = ["orient_by_energy", "connect_coincident", "energy_bytes", "MAX_ENERGY_PATCHES", "StageClock", "DirichletOrienter",
+__all__ = ["orient_by_energy", "connect_coincident", "energy_bytes", "energy_fits", "MAX_ENERGY_PATCHES", "StageClock", "DirichletOrienter",
            "SignAwareOrienter", "WindingPriorOrienter", "AutoOrienter"]
 
 VOTE_WEIGHTINGS = ("none", "significance", "confidence")
@@ -27,19 +28,33 @@ VOTE_WEIGHTINGS = ("none", "significance", "confidence")
 #: Boundary quadrature order of the ``auto`` orienter.
 AUTO_ORDER = 4
 
-#: Above this many patches ``solver="auto"`` does not assemble the energy (dense n × n matrices,
-#: about :data:`DENSE_BYTES_PER_ENTRY` bytes per entry at the solver's peak: 0.4 GB at 2048); the
-#: patches are then turned by their ray votes alone, and the summary says so.
-MAX_ENERGY_PATCHES = 2048
-#: Peak bytes per Q entry over assembly and solving: Q and Λ, the problem's copy, the sign-aware
-#: copy and the annealer's model. Measured: 1.0 GB peak RSS at n = 3000 (airplane, cracks kept
-#: apart), 0.27 GB of it the process itself, i.e. 83 bytes per entry.
+#: ``solver="auto"`` assembles the energy whenever it fits in the available memory
+#: (:func:`energy_bytes`), and never above this many patches (dense Q alone: 8n² = 20 GB at 50 000);
+#: otherwise the patches are turned by their ray votes alone, and the summary says so.
+MAX_ENERGY_PATCHES = 50_000
+#: Peak bytes per Q entry over assembly and solving with neal (n ≤ NEAL_MAX_N): Q and Λ, the problem's
+#: copy, the sign-aware copy and the annealer's model. Measured: 1.0 GB peak RSS at n = 3000 (airplane,
+#: cracks kept apart), 0.27 GB of it the process itself, i.e. 83 bytes per entry.
 DENSE_BYTES_PER_ENTRY = 96
+#: The same with rank2 (n > NEAL_MAX_N): Q, |Q| for the coupling masses, rank2's homogenised copy,
+#: Λ is sparse; 8 bytes of slack.
+RANK2_BYTES_PER_ENTRY = 32
 
 
 def energy_bytes(n_patches: int) -> int:
-    """Peak bytes of assembling and solving the energy of ``n_patches`` patches (dense)."""
-    return DENSE_BYTES_PER_ENTRY * int(n_patches) ** 2
+    """Peak bytes of assembling and solving the energy of ``n_patches`` patches (dense Q, sparse Λ)."""
+    from qubo_bench.orienters.solve_plan import NEAL_MAX_N
+
+    n = int(n_patches)
+    return (DENSE_BYTES_PER_ENTRY if n <= NEAL_MAX_N else RANK2_BYTES_PER_ENTRY) * n ** 2
+
+
+def energy_fits(n_patches: int) -> bool:
+    """Whether ``solver="auto"`` assembles the energy of ``n_patches``: at most :data:`MAX_ENERGY_PATCHES`
+    and :func:`energy_bytes` within 90 % of the available memory."""
+    from solvers.memory import available_bytes
+
+    return n_patches <= MAX_ENERGY_PATCHES and energy_bytes(n_patches) <= 0.9 * available_bytes()
 
 
 def connect_coincident(instance):
@@ -139,7 +154,7 @@ def orient_by_energy(
         raise InputError("the mesh has no faces to orient")
     info = {"n_patches": n}
     rays = {"rays_per_patch": rays_per_patch, "max_rays": max_rays, "seed": seed, "vote_weighting": vote_weighting}
-    if solver == "auto" and n > MAX_ENERGY_PATCHES:
+    if solver == "auto" and not energy_fits(n):
         return _orient_by_votes(work, patches, rays, clock, info)
     plan = plan_solver(n, solver, solver_params, time_limit)
     require_memory(energy_bytes(n), f"the energy of {n} patches (dense {n} × {n})")
@@ -204,9 +219,9 @@ def _visibility_votes(work, patches, rays: dict, clock: StageClock, info: dict, 
 
 
 def _orient_by_votes(work, patches, rays: dict, clock: StageClock, info: dict):
-    """Past :data:`MAX_ENERGY_PATCHES` (dense n × n matrices): each patch turned by its ray vote."""
+    """Where the energy does not fit (:func:`energy_fits`): each patch turned by its ray vote."""
     from qubo_bench.orientation import face_flips
-    from solvers.memory import format_bytes
+    from solvers.memory import available_bytes, format_bytes
 
     n = patches.n_patches
     votes = _visibility_votes(work, patches, rays, clock, info, weighted=False)
@@ -214,8 +229,10 @@ def _orient_by_votes(work, patches, rays: dict, clock: StageClock, info: dict):
     flipped = face_flips(patches, spins)
     clock.lap("sign")
     info.update(energy=None, proven_optimal=False, status="ok", solver="none",
-                solver_reason=(f"{n} > {MAX_ENERGY_PATCHES} patches: the energy would need "
-                               f"{format_bytes(energy_bytes(n))}; each patch turned by its ray vote"),
+                solver_reason=(f"{n} patches: the energy would need {format_bytes(energy_bytes(n))} "
+                               f"(dense Q: {format_bytes(8 * n * n)}), more than the memory available "
+                               f"({format_bytes(available_bytes())}) or above {MAX_ENERGY_PATCHES} patches; "
+                               "each patch turned by its ray vote"),
                 quality="no energy minimized", global_sign="ray votes, per patch", stage_times=clock.stages)
     return flipped, info
 
@@ -248,13 +265,17 @@ def _global_sign(work, patches, problem, spins, energy: str) -> tuple:
     """(spins, how the global sign was chosen, extra info) for the solver's ``spins``.
 
     E(s) = E(−s) for the Dirichlet energy alone: the sign whose winding number is about 1 inside
-    is taken (MATH.md §1). The sign-aware energies have a linear term that sets it.
+    is taken (MATH.md §1). The sign-aware energies have a linear term that sets it, except where
+    the votes carry no weight (:func:`qubo_bench.sign_aware.field_weight` below
+    :data:`~qubo_bench.sign_aware.NEGLIGIBLE_FIELD`, e.g. a transparency gate ≈ 0): their field's
+    sign would be a coin toss, so the winding number chooses.
     """
     from qubo_bench.orientation import outward_spins
 
-    if energy == "dirichlet" or not problem.has_linear:
+    weak_votes = energy == "dirichlet+rays" and problem.has_linear and field_weight(problem) < NEGLIGIBLE_FIELD
+    if energy == "dirichlet" or not problem.has_linear or weak_votes:
         spins, sign_info = outward_spins(work, patches, spins)
-        return spins, "winding number", sign_info
+        return spins, "winding number" + (" (the votes carry no weight)" if weak_votes else ""), sign_info
     return spins, f"energy ({'visibility field' if energy == 'dirichlet+rays' else 'winding prior'})", {}
 
 

@@ -13,6 +13,7 @@ import json
 import os
 import sys
 
+from qubo_bench import scoring
 from qubo_bench.results.scored import read_scored
 from qubo_bench.errors import InputError
 from qubo_bench.scoring.aggregation import run_read_statistics
@@ -61,7 +62,7 @@ def export_rows(db_path, *, references=None) -> list:
 
 def field_rows(db_path, *, references=None) -> list:
     """The field's metrics of the store at ``db_path`` (:data:`scoring.FIELD_METRIC_COLUMNS`)."""
-    read = scoring.read_scored(db_path, references=references)
+    read = read_scored(db_path, references=references)
     pairs = scoring.solver_instance_table(read.scored, n_boot=1)
     return scoring.field_metrics_table(pairs, read.optima, read.instances)
 

@@ -53,8 +53,8 @@ def read_scored(source, *, references=None, labels=None, require_runs=False) -> 
         Raise :class:`InputError` when the store holds no runs.
     """
     from qubo_bench.results.bounds_table import attach_bounds
-    from qubo_bench.results.reference_values import attach_reference_values
     from qubo_bench.results.store import ResultStore
+    from qubo_bench.results.reference_values import attach_reference_values
 
     if isinstance(source, ResultStore):
         runs, instances, environments = source.runs(), source.instances(), source.environments()
