@@ -52,13 +52,12 @@ def _times_markdown(table, orienters) -> str:
 
 
 def _figure(table, orienters, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Accuracy per case, a panel per family, one marker per orienter; the legend outside the panels."""
+    from qubo_bench.report.figures import new_figure, outside_legend
 
     families = sorted({e["family"] for e in table})
-    fig, axes = plt.subplots(len(families), 1, figsize=(12, 3.2 * len(families)), squeeze=False)
+    fig = new_figure(width=13.5, height=3.2 * len(families) + 0.6)
+    axes = fig.subplots(len(families), 1, squeeze=False)
     markers = "osD^v<>px"
     for ax, family in zip(axes[:, 0], families):
         cases = [e for e in table if e["family"] == family]
@@ -74,10 +73,8 @@ def _figure(table, orienters, path) -> None:
         ax.set_title(family)
         ax.set_ylim(0.45, 1.02)
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(ncol=len(orienters), fontsize=7, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    outside_legend(fig, list(axes[:, 0]))
+    fig.savefig(path, metadata={"Software": None})
 
 
 def write_orient_files(table, orienters, out_dir) -> list:
