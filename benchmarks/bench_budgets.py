@@ -19,7 +19,7 @@ import sys
 
 from solvers import make_solver
 from solvers.formats import read_problem
-from solvers.harness import run
+from solvers.harness import checked_solve
 
 #: Beasley's bqp250.1–10 best-known maxima (OR-Library; minimisation reports the negation).
 BQP250_BEST_KNOWN = (45607, 44810, 49037, 41274, 47961, 41014, 46757, 35726, 48916, 40442)
@@ -44,7 +44,7 @@ def limits_table(problems, solvers, limits, repeats) -> None:
             solver = make_solver(name)
             solver.warm_up()
             for limit in limits:
-                results = [run(solver, problem, time_limit=limit, seed=seed, budget="time") for seed in range(repeats)]
+                results = [checked_solve(solver, problem, time_limit=limit, seed=seed, budget="time") for seed in range(repeats)]
                 walls = [r.wall_time for r in results]
                 slack = 0.1 * limit + 1.0
                 median = statistics.median(walls)
@@ -66,7 +66,7 @@ def best_known(path: str, limit: float) -> None:
         for index, best in enumerate(BQP250_BEST_KNOWN, start=1):
             problem = read_problem(path, index=index)
             for seed in range(3):
-                result = run(solver, problem, time_limit=limit, seed=seed, budget=budget)
+                result = checked_solve(solver, problem, time_limit=limit, seed=seed, budget=budget)
                 hits += result.energy <= -best + 1e-9
                 walls.append(result.wall_time)
         print(f"rank2 {budget} budget, --time-limit {limit:g}: {hits}/30 best-knowns, median wall "

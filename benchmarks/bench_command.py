@@ -38,7 +38,7 @@ from bench_solvers import BQP250_BEST_KNOWN, dense_gaussian, header, load  # noq
 from qubo_bench.cli import main as cli  # noqa: E402
 from solvers import formats  # noqa: E402
 from solvers.command import CommandSolver, parse_mqlib_output  # noqa: E402
-from solvers.harness import run  # noqa: E402
+from solvers.harness import checked_solve  # noqa: E402
 
 RESULTS: dict = {}
 SUFFIX = {"npz": ".npz", "bqm": ".bqm", "orlib": ".bqp", "mqlib": ".mqlib", "qubo": ".qubo"}
@@ -79,7 +79,7 @@ def bench_convert(args) -> None:
 def _overhead_runs(solver, problem, time_limit, repeats) -> list[dict]:
     runs = []
     for seed in range(1, repeats + 1):
-        result = run(solver, problem, time_limit=time_limit, seed=seed, catch_errors=False)
+        result = checked_solve(solver, problem, time_limit=time_limit, seed=seed, catch_errors=False)
         info = result.info
         runs.append({"wall": result.wall_time, "write": info["write_seconds"], "program_wall": info["program_seconds"],
                      "program_own": info["program_runtime_seconds"], "parse": info["parse_seconds"],

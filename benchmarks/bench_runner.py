@@ -77,7 +77,7 @@ repetitions = 2
 def _run(text: str, workers: int, db: str):
     from qubo_bench.campaign.executors import LocalExecutor
     from qubo_bench.campaign.runner import run_campaign
-    from qubo_bench.campaign.schema import parse_campaign
+    from qubo_bench.campaign.toml_schema import parse_campaign
     from qubo_bench.results.store import ResultStore
 
     campaign = parse_campaign(text, path=campaign_name(text))

@@ -51,7 +51,7 @@ from solvers.testing import random_problem  # noqa: E402
 from solvers.cpsat import CPSATSolver  # noqa: E402
 from solvers.exhaustive import ExhaustiveSolver  # noqa: E402
 from solvers.formats import problem_to_bqm, read_orlib  # noqa: E402
-from solvers.harness import run  # noqa: E402
+from solvers.harness import checked_solve  # noqa: E402
 from solvers.neal import NealSolver  # noqa: E402
 from solvers.spectral import SpectralSolver  # noqa: E402
 from timing import median_time  # noqa: E402
@@ -136,7 +136,7 @@ def bench_cpsat(args) -> None:
         for family in args.cpsat_families:
             for index in range(1, 11):
                 problem = read_orlib(args.orlib / f"{family}.txt", index=index)
-                result = run(solver, problem, time_limit=args.cpsat_limit, seed=0)
+                result = checked_solve(solver, problem, time_limit=args.cpsat_limit, seed=0)
                 target = -known[problem.name]
                 ok = result.proven_optimal and result.energy == target
                 rows.append({"instance": problem.name, "wall_time": result.wall_time, "proven": result.proven_optimal,
@@ -150,7 +150,7 @@ def bench_cpsat(args) -> None:
         dense = []
         for n in (30, 40, 50):
             problem = random_problem(n, seed=2000 + n, linear=False)
-            result = run(solver, problem, time_limit=args.cpsat_limit, seed=0)
+            result = checked_solve(solver, problem, time_limit=args.cpsat_limit, seed=0)
             dense.append({"n": n, "wall_time": result.wall_time, "proven": result.proven_optimal,
                           "gap": result.gap, "rounding_error_bound": result.info.get("rounding_error_bound")})
             print(f"dense Gaussian n = {n}: {result.wall_time:8.2f} s  status {result.status}  proven "
@@ -166,13 +166,13 @@ def bench_neal(args) -> None:
     known = best_known(args.orlib)
     solver = NealSolver(num_reads=args.neal_reads, num_sweeps=args.neal_sweeps)
     solver.warm_up()
-    run(solver, read_orlib(args.orlib / "bqp50.txt", index=1), seed=0)  # warm neal itself
+    checked_solve(solver, read_orlib(args.orlib / "bqp50.txt", index=1), seed=0)  # warm neal itself
     for family in ("bqp50", "bqp100"):
         header(f"neal on {family}: num_reads = {args.neal_reads}, num_sweeps = {args.neal_sweeps}")
         rows = []
         for index in range(1, 11):
             problem = read_orlib(args.orlib / f"{family}.txt", index=index)
-            result = run(solver, problem, seed=index)
+            result = checked_solve(solver, problem, seed=index)
             energies = np.array(result.info["read_energies"])
             target = -known[problem.name]
             p = float(np.mean(energies <= target + 1e-9))
@@ -215,13 +215,13 @@ def bench_overhead(args) -> None:
         costs = []
         for _ in range(201):
             start = time.perf_counter()
-            run(cached, problem, seed=0)
+            checked_solve(cached, problem, seed=0)
             costs.append(time.perf_counter() - start)
         cost, cost_median = min(costs), statistics.median(costs)
         bare, wrapped = [], []
         for _ in range(args.overhead_repeats):  # interleaved, so load changes hit both alike
             bare.append(median_seconds(lambda: solver.solve(problem, seed=0), 1))
-            wrapped.append(median_seconds(lambda: run(solver, problem, seed=0), 1))
+            wrapped.append(median_seconds(lambda: checked_solve(solver, problem, seed=0), 1))
         b, w = statistics.median(bare), statistics.median(wrapped)
         rows.append({"solver": solver.label, "bare_s": b, "harness_s": w, "harness_cost_s": cost,
                      "harness_cost_median_s": cost_median, "overhead": cost / b, "overhead_end_to_end": w / b - 1.0})
@@ -277,11 +277,11 @@ def bench_wrappers(args) -> None:
                 kwargs = {k: v for k, v in kwargs.items() if k != "binary"}
                 model = binary_bqm
             solver.warm_up()
-            run(solver, problem, seed=0, time_limit=args.wrapper_limit)
+            checked_solve(solver, problem, seed=0, time_limit=args.wrapper_limit)
             raw, wrapped = [], []
             for repeat in range(args.wrapper_repeats):  # interleaved, so load changes hit both alike
                 raw.append(median_seconds(lambda: sampler.sample(model, seed=repeat, **kwargs), 1))
-                wrapped.append(median_seconds(lambda: run(solver, problem, seed=repeat, time_limit=args.wrapper_limit), 1))
+                wrapped.append(median_seconds(lambda: checked_solve(solver, problem, seed=repeat, time_limit=args.wrapper_limit), 1))
             r, w = statistics.median(raw), statistics.median(wrapped)
             rows.append({"problem": title, "solver": label, "raw_s": r, "harness_s": w, "overhead": w / r - 1.0,
                          "raw_all": raw, "harness_all": wrapped, "load": load()})
@@ -382,7 +382,7 @@ def bench_scale(args) -> None:
         results = []
         for solver in _scale_solvers():
             solver.warm_up()
-            result = run(solver, problem, time_limit=args.scale_limit, seed=0)
+            result = checked_solve(solver, problem, time_limit=args.scale_limit, seed=0)
             results.append((solver, result))
             print(f"  {solver.label:22s} {result.status:8s} {result.wall_time:8.2f} s  E = {result.energy:14.6g}  "
                   f"{_per_unit(solver, result)}", flush=True)
@@ -530,7 +530,7 @@ def _time_to_target(solver, problem, target, budget, seed) -> float:
     spent, k = 0.0, 0
     tol = 1e-9 * max(1.0, abs(target))
     while spent < budget:
-        result = run(solver, problem, seed=seed * 1000 + k, time_limit=max(budget - spent, 1e-3))
+        result = checked_solve(solver, problem, seed=seed * 1000 + k, time_limit=max(budget - spent, 1e-3))
         spent += result.wall_time
         k += 1
         for t, energy in result.trace:
@@ -564,7 +564,7 @@ def bench_references(args) -> None:
         problem = make()
         row = {"instance": label, "n": problem.n}
         for name, solver in exact.items():
-            result = run(solver, problem, time_limit=args.references_limit, seed=0)
+            result = checked_solve(solver, problem, time_limit=args.references_limit, seed=0)
             ok = target is None or (not result.proven_optimal) or abs(result.energy - target) < 1e-6
             row[name] = result.wall_time if result.proven_optimal else math.inf
             row[f"{name}_valid"] = ok
@@ -623,9 +623,9 @@ def _certify(problem, seed=0) -> dict:
     from solvers.roof_duality import roof_duality
 
     start = time.perf_counter()
-    candidates = [run(SpectralSolver(num_vectors=3, polish=True), problem, seed=seed)]
+    candidates = [checked_solve(SpectralSolver(num_vectors=3, polish=True), problem, seed=seed)]
     if problem.n <= 3000:
-        candidates.append(run(Rank2Solver(restarts=3), problem, seed=seed, time_limit=60.0))
+        candidates.append(checked_solve(Rank2Solver(restarts=3), problem, seed=seed, time_limit=60.0))
     best = min(candidates, key=lambda r: r.energy)
     solve_time = time.perf_counter() - start
     bound = lower_bound(problem, spins=best.spins, max_sweeps=0)

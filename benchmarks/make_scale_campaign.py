@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import inspect
-import math
 import sys
 
 from qubo_bench.generators import generate

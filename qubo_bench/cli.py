@@ -68,7 +68,7 @@ def build_parser(command: str | None = "*") -> argparse.ArgumentParser:
         if command in ("*", name):
             module = importlib.import_module(module_name)
             module.add_arguments(cmd)
-            cmd.set_defaults(_run=module.run)
+            cmd.set_defaults(_main=module.main)
     return parser
 
 
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")
         try:
-            code = int(args._run(args) or 0)
+            code = int(args._main(args) or 0)
         except KeyboardInterrupt:
             print(f"{PROG}: interrupted", file=sys.stderr)
             return 130

@@ -8,7 +8,7 @@ optional dependency only affects the solver that needs it.
 
 from solvers.params import ParameterError
 from solvers.base import Deadline, Solver, SolverOutput, SolverSkipped
-from solvers.harness import run
+from solvers.harness import checked_solve
 from solvers.problem import IsingProblem, ising_energies, ising_energy, sparsify
 from solvers.registry import get_solver_class, list_solvers, make_solver
 from solvers.result import STATUSES, Result
@@ -25,7 +25,7 @@ __all__ = [
     "ParameterError",
     "Result",
     "STATUSES",
-    "run",
+    "checked_solve",
     "list_solvers",
     "get_solver_class",
     "make_solver",

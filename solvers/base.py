@@ -66,7 +66,7 @@ def check_run(solver, problem, time_limit=None) -> tuple[float | None, str | Non
     else why it declines: its ``skip(problem)``, a sparse problem for a solver that does not
     declare ``accepts_sparse`` (also when ``skip`` is overridden), then, with a time limit, its
     ``skip_time_limit(problem, time_limit)``. Used by :meth:`Solver.solve` and
-    :func:`solvers.harness.run` (so by ``solve``, campaigns and the kit); works for any object
+    :func:`solvers.harness.checked_solve` (so by ``solve``, campaigns and the kit); works for any object
     with a ``solve`` method.
     """
     check_problem(problem)
@@ -201,7 +201,7 @@ class Solver(Component):
         one read or one matrix–vector pass) that is not expected to fit. The estimate is a
         priori — from n, the stored entries and the parameters at stated rates — not measured,
         so the decision does not depend on the machine's load. Called by :meth:`solve` and
-        :func:`solvers.harness.run` (through :func:`check_run`) after :meth:`skip`, only with a
+        :func:`solvers.harness.checked_solve` (through :func:`check_run`) after :meth:`skip`, only with a
         time limit. Default: never.
         """
         return False, ""

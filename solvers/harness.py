@@ -42,7 +42,7 @@ from solvers.component import display_label
 from solvers.problem import IsingProblem
 from solvers.result import SOLVER_STATUSES, Result
 
-__all__ = ["run", "checked_result", "check_trace", "recompute_tolerance", "canonical_spins", "canonical_minimizer",
+__all__ = ["checked_solve", "checked_result", "check_trace", "recompute_tolerance", "canonical_spins", "canonical_minimizer",
            "HarnessWarning", "OVERRUN_FRACTION", "OVERRUN_SECONDS", "overrun_slack", "overrun_seconds"]
 
 #: A run overruns its time limit T when its wall time exceeds T + OVERRUN_FRACTION·T + OVERRUN_SECONDS
@@ -254,7 +254,7 @@ def _no_spins(status, wall_time, name, info) -> Result:
     return Result(np.zeros(0, np.int8), math.nan, wall_time, status=status, info=info, solver=name)
 
 
-def run(solver, problem: IsingProblem, *, time_limit: float | None = None, seed: int | None = None,
+def checked_solve(solver, problem: IsingProblem, *, time_limit: float | None = None, seed: int | None = None,
         catch_errors: bool = True, budget: str | None = None) -> Result:
     """Solve ``problem`` with ``solver`` and return a checked :class:`Result`.
 

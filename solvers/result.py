@@ -32,7 +32,7 @@ class Result:
         The best assignment found, values ±1 (empty for ``error`` and ``skipped``).
     energy : float
         Its energy E(spins) (NaN without spins). Filled by :meth:`solvers.Solver.solve` and
-        recomputed by :func:`solvers.harness.run` from the problem.
+        recomputed by :func:`solvers.harness.checked_solve` from the problem.
     wall_time : float
         Seconds.
     status : {"ok", "timeout", "failed", "error", "skipped"}

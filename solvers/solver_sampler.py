@@ -42,11 +42,11 @@ class SolverSampler(dimod.Sampler):
         return {"solver": self.solver.name, "exact": bool(self.solver.exact)}
 
     def sample(self, bqm, *, time_limit=None, seed=None, **solver_params):
-        from solvers.harness import run
+        from solvers.harness import checked_solve
 
         solver = self.solver.with_params(**solver_params) if solver_params else self.solver
         problem, labels = bqm_to_problem(bqm)
-        result = run(solver, problem, time_limit=time_limit, seed=seed, catch_errors=False)
+        result = checked_solve(solver, problem, time_limit=time_limit, seed=seed, catch_errors=False)
         values = result.spins.astype(np.int8)
         if bqm.vartype is dimod.BINARY:
             values = (values + 1) // 2

@@ -28,7 +28,7 @@ import numpy as np
 
 from solvers.base import Deadline
 from solvers.component import display_label
-from solvers.harness import checked_result, overrun_seconds, overrun_slack, recompute_tolerance, run
+from solvers.harness import checked_result, overrun_seconds, overrun_slack, recompute_tolerance, checked_solve
 from solvers.problem import IsingProblem
 from solvers.random_problems import random_ising_problem
 from solvers.result import STATUSES
@@ -171,7 +171,7 @@ def check_energy_matches_recomputed(solver):
         assert abs(result.energy - recomputed) <= recompute_tolerance(problem), (
             f"{display_label(solver)}: reported energy {result.energy}, recomputed {recomputed} ({problem.name})"
         )
-        checked = run(solver, problem, seed=1, catch_errors=False)
+        checked = checked_solve(solver, problem, seed=1, catch_errors=False)
         assert "energy_mismatch" not in checked.info, f"{display_label(solver)}: harness found an energy mismatch"
 
 
@@ -239,7 +239,7 @@ def check_time_limit_honoured(solver):
     if warm_up is not None:
         warm_up()
     for problem in (random_problem(34, seed=80), random_problem(400, seed=81, linear=False)):
-        result = run(solver, problem, time_limit=TIME_LIMIT, seed=0)
+        result = checked_solve(solver, problem, time_limit=TIME_LIMIT, seed=0)
         if result.status == "skipped":
             continue
         assert result.status != "error", f"{display_label(solver)}: failed under a time limit: {result.info.get('error')}"

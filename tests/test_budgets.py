@@ -13,7 +13,7 @@ from qubo_bench.errors import InputError
 from solvers.testing import random_problem
 from solvers import make_solver
 from solvers.base import Deadline, ParameterError
-from solvers.harness import run
+from solvers.harness import checked_solve
 
 #: Each heuristic's work budget, small, and the info key counting its units of work.
 WORK = {
@@ -30,8 +30,8 @@ def test_a_time_budget_runs_past_the_work_budget_and_ends_ok(name, monkeypatch):
     solver = make_solver(name, **params)
     problem = random_problem(10, seed=3)
     monkeypatch.setattr(Deadline, "clock", staticmethod(SteppingClock(0.01)))
-    work = run(solver, problem, time_limit=20.0, seed=1)
-    timed = run(solver, problem, time_limit=20.0, seed=1, budget="time")
+    work = checked_solve(solver, problem, time_limit=20.0, seed=1)
+    timed = checked_solve(solver, problem, time_limit=20.0, seed=1, budget="time")
     assert work.status == "ok" and work.info["budget"] == "work" and work.info[done_key] == max(
         params.get("restarts", 0), params.get("num_reads", 0))
     assert timed.status == "ok" and timed.info["budget"] == "time"  # the limit reached: the budget used
@@ -43,9 +43,9 @@ def test_a_time_budget_runs_past_the_work_budget_and_ends_ok(name, monkeypatch):
 def test_a_work_budget_is_the_same_under_any_clock(monkeypatch):
     problem = random_problem(10, seed=4)
     solver = make_solver("rank2", restarts=3)
-    untimed = run(solver, problem, seed=2)
+    untimed = checked_solve(solver, problem, seed=2)
     monkeypatch.setattr(Deadline, "clock", staticmethod(SteppingClock(0.001)))
-    timed = run(solver, problem, time_limit=1e6, seed=2)
+    timed = checked_solve(solver, problem, time_limit=1e6, seed=2)
     assert timed.info["restarts_done"] == untimed.info["restarts_done"] == 3
     assert np.array_equal(timed.spins, untimed.spins)
 
@@ -53,12 +53,12 @@ def test_a_work_budget_is_the_same_under_any_clock(monkeypatch):
 def test_time_budget_needs_a_limit_and_a_solver_that_has_one():
     problem = random_problem(6, seed=0)
     with pytest.raises(ParameterError, match="needs a time limit"):
-        run(make_solver("rank2"), problem, budget="time")
+        checked_solve(make_solver("rank2"), problem, budget="time")
     with pytest.raises(ParameterError, match="cpsat has no time budget"):
-        run(make_solver("cpsat"), problem, time_limit=1.0, budget="time")
+        checked_solve(make_solver("cpsat"), problem, time_limit=1.0, budget="time")
     with pytest.raises(ParameterError, match="'work' or 'time'"):
-        run(make_solver("rank2"), problem, time_limit=1.0, budget="fast")
-    assert run(make_solver("cpsat"), problem, time_limit=5.0).info["budget"] == "work"
+        checked_solve(make_solver("rank2"), problem, time_limit=1.0, budget="fast")
+    assert checked_solve(make_solver("cpsat"), problem, time_limit=5.0).info["budget"] == "work"
 
 
 CAMPAIGN = """
@@ -79,7 +79,7 @@ params = {{ restarts = 1, max_failures = 0 }}
 
 
 def test_campaign_budget_key_is_validated():
-    from qubo_bench.campaign.schema import parse_campaign
+    from qubo_bench.campaign.toml_schema import parse_campaign
 
     work = parse_campaign(CAMPAIGN.format(extra=""), path="c.toml").solvers[0]
     timed = parse_campaign(CAMPAIGN.format(extra='budget = "time"'), path="c.toml").solvers[0]
@@ -94,7 +94,7 @@ def test_campaign_budget_key_is_validated():
 
 
 def test_shipped_default_campaign_is_on_work_budgets():
-    from qubo_bench.campaign.schema import load_campaign
+    from qubo_bench.campaign.toml_schema import load_campaign
 
     solvers = [s for s in load_campaign().solvers if s.kind == "solver"]
     assert solvers and all(s.budget == "work" for s in solvers)
@@ -118,7 +118,7 @@ def test_the_store_records_the_budget_and_the_report_reads_tts_from_traces(tmp_p
     from qubo_bench.results.export import export_rows
     from qubo_bench.results.scored import read_scored
     from qubo_bench.campaign.runner import run_campaign
-    from qubo_bench.campaign.schema import parse_campaign
+    from qubo_bench.campaign.toml_schema import parse_campaign
     from qubo_bench.results.store import ResultStore
 
     text = CAMPAIGN.format(extra='[[solvers]]\nname = "rank2"\nparams = { restarts = 1, max_failures = 0 }\n'

@@ -11,7 +11,7 @@ from qubo_bench.campaign.budgets import parse_size_rule
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.plan import plan_runs
 from qubo_bench.campaign.runner import run_campaign
-from qubo_bench.campaign.schema import parse_campaign
+from qubo_bench.campaign.toml_schema import parse_campaign
 from qubo_bench.results.store import ResultStore
 from qubo_bench.errors import InputError
 from qubo_bench.sandbox.limits import hard_limit

@@ -4,7 +4,7 @@ import pytest
 
 from qubo_bench.campaign.executors import DaskExecutor, LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
-from qubo_bench.campaign.schema import parse_campaign
+from qubo_bench.campaign.toml_schema import parse_campaign
 from qubo_bench.results.store import ResultStore
 
 distributed = pytest.importorskip("distributed")

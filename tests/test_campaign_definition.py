@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from qubo_bench.campaign.schema import format_label, load_campaign, parse_campaign
+from qubo_bench.campaign.toml_schema import format_label, load_campaign, parse_campaign
 from qubo_bench.errors import InputError
 
 TESTS = os.path.dirname(os.path.abspath(__file__))

@@ -11,7 +11,7 @@ import sys
 
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
-from qubo_bench.campaign.schema import parse_campaign
+from qubo_bench.campaign.toml_schema import parse_campaign
 from qubo_bench.results.store import ResultStore
 from qubo_bench.results.sql_schema import RUN_COLUMNS, WALL_CLOCK_COLUMNS, without_wall_clock
 

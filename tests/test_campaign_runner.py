@@ -12,7 +12,7 @@ from qubo_bench.results.export import EXPORT_COLUMNS, export_results
 from qubo_bench.campaign.prepared import random_ising_problem
 from qubo_bench.campaign.runner import run_campaign
 from qubo_bench.sandbox.process import Sandbox
-from qubo_bench.campaign.schema import parse_campaign
+from qubo_bench.campaign.toml_schema import parse_campaign
 from qubo_bench.results.store import ResultStore, decode_spins
 
 CAMPAIGN = """

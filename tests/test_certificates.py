@@ -11,7 +11,7 @@ from qubo_bench.cli import main
 from qubo_bench.campaign.certify import compute_bounds
 from qubo_bench.results.bounds_table import attach_bounds, stored_bounds
 from qubo_bench.campaign.prepared import prepare_instance
-from qubo_bench.campaign.schema import parse_campaign
+from qubo_bench.campaign.toml_schema import parse_campaign
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
 from qubo_bench.results.store import ResultStore

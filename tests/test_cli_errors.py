@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from qubo_bench.campaign.schema import parse_campaign
-from qubo_bench.cli import main
+from qubo_bench.campaign.toml_schema import parse_campaign
+from qubo_bench.cli import command_table, main
 from qubo_bench.errors import InputError
 
 TESTS = os.path.dirname(os.path.abspath(__file__))
@@ -91,10 +91,9 @@ def test_help_and_command_discovery_import_nothing_heavy():
 
 
 # orient.py belongs to the orienters' work and still imports numpy at its top; the others must not.
-@pytest.mark.parametrize("module", ["assemble", "export", "generate", "info", "report", "reproduce", "run",
-                                    "solve", "solvers"])
+@pytest.mark.parametrize("module", sorted(module for name, (module, _) in command_table().items() if name != "orient"))
 def test_command_modules_import_nothing_heavy_at_module_level(module):
-    code = f"import sys, qubo_bench.commands.{module}; print([m for m in {HEAVY!r} if m in sys.modules])"
+    code = f"import sys, {module}; print([m for m in {HEAVY!r} if m in sys.modules])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
 
@@ -168,7 +167,7 @@ def test_warnings_never_come_before_an_error(monkeypatch, capsys):
             warnings.warn("overflow encountered in multiply", RuntimeWarning)
         raise InputError("the real problem")
 
-    monkeypatch.setattr(info, "run", noisy_failure)
+    monkeypatch.setattr(info, "main", noisy_failure)
     assert main(["info", "x.obj"]) == 2
     assert capsys.readouterr().err == "qubo-bench: error: the real problem\n"
 
@@ -183,7 +182,7 @@ def test_warnings_of_a_success_are_shown_once_each(monkeypatch, capsys):
             warnings.warn("overflow encountered in multiply", RuntimeWarning)
         return 0
 
-    monkeypatch.setattr(info, "run", noisy_success)
+    monkeypatch.setattr(info, "main", noisy_success)
     assert main(["info", "x.obj"]) == 0
     assert capsys.readouterr().err == "qubo-bench: warning: RuntimeWarning: overflow encountered in multiply\n"
 

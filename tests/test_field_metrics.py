@@ -156,7 +156,7 @@ def test_outside_values_travel_through_the_store_to_the_scores_and_the_report_ta
 
 
 def test_a_campaign_names_its_reference_csv_relative_to_itself(tmp_path):
-    from qubo_bench.campaign.schema import load_campaign
+    from qubo_bench.campaign.toml_schema import load_campaign
     from qubo_bench.errors import InputError
 
     (tmp_path / "refs.csv").write_text("instance,value,source,proven\nx,1,s,yes\n")

@@ -12,7 +12,7 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from qubo_bench.campaign.schema import load_campaign, tomllib
+from qubo_bench.campaign.toml_schema import load_campaign, tomllib
 from qubo_bench.campaign.shipped import shipped_campaign_path, shipped_campaigns
 from qubo_bench.generators import generate
 from qubo_bench.generators.common import cut_into_regions
@@ -196,19 +196,15 @@ def test_scale_campaigns_are_shipped_and_valid():
     builtin = {"exhaustive", "cpsat", "neal", "spectral", "tabu", "steepest-descent", "rank2"}
     assert {s.name for s in solvers} == builtin and builtin <= set(BUILTIN_SOLVERS)
     assert all(s.seeds == (0, 1, 2) for s in solvers if s.name != "exhaustive")
-    # Per size, every solver gets the same time limit, and the size buckets neither overlap nor leave holes.
-    buckets = {}
-    for spec in solvers:
-        if spec.name != "exhaustive":
-            buckets.setdefault((spec.min_n, spec.max_n), set()).add((spec.name, spec.time_limit))
-    assert len(buckets) == 4
-    for entries in buckets.values():
-        assert {name for name, _ in entries} == builtin - {"exhaustive"}
-        assert len({limit for _, limit in entries}) == 1
-    edges = sorted(buckets, key=lambda b: b[0] or 0)
-    assert edges[0][0] is None and edges[-1][1] is None
-    for (_, high), (low, _) in zip(edges, edges[1:]):
-        assert low == high + 1
+    # One entry per solver, its budget a rule of n (issue 21): at each size every timed solver gets the
+    # same time limit, 2e-3 * n seconds clipped to [2, 20], and the hard limit of sandbox.limits.
+    from qubo_bench.sandbox.limits import hard_limit
+
+    assert len(solvers) == len(builtin)
+    for n, limit in ((100, 2.0), (1000, 2.0), (3000, 6.0), (10000, 20.0)):
+        budgets = {spec.name: spec.at_n(n) for spec in solvers if spec.name != "exhaustive"}
+        assert {b["time_limit"] for b in budgets.values()} == {limit}, n
+        assert all(b["hard_limit"] == hard_limit(limit) for b in budgets.values())
     with open(shipped_campaign_path("scale"), encoding="utf-8") as fh:
         assert 'name = "rank2"' in fh.read()  # left commented for the helper that adds it
 
@@ -226,8 +222,8 @@ def test_scale_small_instances_have_about_the_target_sizes():
         instance = generate(entry["family"], seed=0, **entry["params"])
         n = _assert_truth_is_consistent(instance).n_patches
         assert abs(n - target) <= 0.1 * target, (entry["family"], n)
-    by_label = {s.label: s for s in campaign.solvers}
-    assert by_label["neal@100"].max_n == 316 and by_label["neal@1000"].min_n == 317
+    neal = {s.label: s for s in campaign.solvers}["neal"]
+    assert neal.at_n(100)["params"]["num_sweeps"] > neal.at_n(1000)["params"]["num_sweeps"]  # fewer sweeps as n grows
     assert os.path.basename(path) == "scale-small.toml"
 
 
@@ -244,7 +240,6 @@ def test_shipped_scale_small_is_what_the_writer_script_writes():
     assert shipped == module.campaign_text([100, 1000], name="scale-small"), (
         "regenerate: python benchmarks/make_scale_campaign.py --sizes 100,1000 --name scale-small "
         "> qubo_bench/campaign/scale-small.toml (and the same without options for scale.toml)")
-    assert module._bucket_edges([100, 1000, 3000]) == [(None, 316), (317, 1732), (1733, None)]
 
 
 def test_run_finds_shipped_campaigns_by_name(capsys):
@@ -252,7 +247,7 @@ def test_run_finds_shipped_campaigns_by_name(capsys):
 
     assert main(["run", "--campaign", "scale-small", "--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert "campaign 'scale-small' is valid: 12 instances, 13 solver configurations" in out
+    assert "campaign 'scale-small' is valid: 12 instances, 7 solver configurations" in out
     assert main(["run", "--campaign", "nope", "--dry-run"]) == 2
     err = capsys.readouterr().err
     assert "no shipped campaign 'nope' (shipped: " in err and "scale-small" in err

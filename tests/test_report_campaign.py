@@ -8,7 +8,7 @@ import pytest
 
 from qubo_bench.campaign.executors import LocalExecutor
 from qubo_bench.campaign.runner import run_campaign
-from qubo_bench.campaign.schema import parse_campaign
+from qubo_bench.campaign.toml_schema import parse_campaign
 from qubo_bench.results.store import ResultStore
 from qubo_bench.report import tables
 from qubo_bench.report.build import build_report, load_results

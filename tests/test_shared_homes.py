@@ -132,7 +132,7 @@ def test_wall_clock_columns_are_marked():
 def test_the_orienter_comparison_is_a_shipped_campaign():
     import os
 
-    from qubo_bench.campaign.schema import load_campaign
+    from qubo_bench.campaign.toml_schema import load_campaign
 
     path = os.path.join(os.path.dirname(mesh_measures.__file__), "campaign", "orienters.toml")
     campaign = load_campaign(path)

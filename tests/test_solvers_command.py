@@ -16,7 +16,7 @@ from external_solver import SCRIPT
 from qubo_bench.cli import main
 from solvers import formats
 from solvers.command import CommandSolver, parse_mqlib_output, parse_spins_text
-from solvers.harness import run
+from solvers.harness import checked_solve
 from solvers.problem import sparsify
 from solvers.testing import check_conformance, enumerate_minimum, random_problem
 
@@ -40,7 +40,7 @@ def solver(input_format="mqlib", output="mqlib", *extra, **params):
 def test_every_input_format_gives_the_optimum_and_a_believed_trace(input_format):
     problem = random_problem(9, seed=3, offset=1.25)
     optimum, _, _ = enumerate_minimum(problem)
-    result = run(solver(input_format), problem, time_limit=5, seed=1, catch_errors=False)
+    result = checked_solve(solver(input_format), problem, time_limit=5, seed=1, catch_errors=False)
     assert result.status == "ok" and abs(result.energy - optimum) <= 1e-9 * max(1.0, abs(optimum))
     # the program's own value, in its format's sign, maps back to the recomputed energy
     assert abs(result.info["program_energy"] - result.energy) <= 1e-9 and "program_energy_mismatch" not in result.info
@@ -54,7 +54,7 @@ def test_every_input_format_gives_the_optimum_and_a_believed_trace(input_format)
 def test_every_output_form_is_read(output, extra):
     problem = random_problem(8, seed=4)
     optimum, _, _ = enumerate_minimum(problem)
-    result = run(solver("npz", output, *extra), problem, time_limit=5, seed=0, catch_errors=False)
+    result = checked_solve(solver("npz", output, *extra), problem, time_limit=5, seed=0, catch_errors=False)
     assert result.energy == pytest.approx(optimum, abs=1e-9)
     assert bool(result.trace) == (output == "json")
 
@@ -71,7 +71,7 @@ def test_conformance_kit():
 ])
 def test_each_failure_is_that_run_s_error_in_one_line(fail, message):
     problem = random_problem(8, seed=5)
-    result = run(solver("mqlib", "mqlib", "--fail", fail, grace=0.5), problem, time_limit=0.5, seed=0)
+    result = checked_solve(solver("mqlib", "mqlib", "--fail", fail, grace=0.5), problem, time_limit=0.5, seed=0)
     assert result.status == "error" and result.spins.size == 0
     assert message in result.info["error"] and "\n" not in result.info["error"]
 
@@ -79,7 +79,7 @@ def test_each_failure_is_that_run_s_error_in_one_line(fail, message):
 def test_missing_executable_and_bad_templates():
     problem = random_problem(4, seed=6)
     missing = CommandSolver(command="/no/such/solver {problem}", output="spins")
-    result = run(missing, problem, seed=0)
+    result = checked_solve(missing, problem, seed=0)
     assert result.status == "error" and result.info["error"] == "CommandFailed: executable not found: /no/such/solver"
     for template, message in [("prog --seed {seed}", "must name the problem file with {problem}"),
                               ("prog {problem} {budget}", "unknown placeholder {budget}"),
@@ -106,7 +106,7 @@ def test_sparse_problems_are_written_in_every_format():
     problem = sparsify(random_problem(9, seed=7), 0.6)
     optimum, _, _ = enumerate_minimum(problem)
     for input_format in ("mqlib", "qubo", "bqm"):  # the script reads dense .npz files only
-        assert run(solver(input_format), problem, seed=0, catch_errors=False).energy == pytest.approx(optimum, abs=1e-9)
+        assert checked_solve(solver(input_format), problem, seed=0, catch_errors=False).energy == pytest.approx(optimum, abs=1e-9)
 
 
 def test_solve_command_line(tmp_path, capsys):
@@ -127,7 +127,7 @@ def test_solve_command_line(tmp_path, capsys):
 def test_campaign_with_command_solvers_loses_no_run(tmp_path):
     from qubo_bench.campaign.executors import LocalExecutor
     from qubo_bench.campaign.runner import run_campaign
-    from qubo_bench.campaign.schema import parse_campaign
+    from qubo_bench.campaign.toml_schema import parse_campaign
     from qubo_bench.results.store import ResultStore
 
     good, bad = command("mqlib", "mqlib"), command("mqlib", "mqlib", "--fail", "exit")

@@ -303,7 +303,7 @@ def test_setup_that_cannot_fit_is_a_time_limit_skip(monkeypatch):
     """A-priori costs decide (no clock): the BQM build, the conversion and one read."""
     import solvers.dimod_sampling as sampling
     from solvers.base import SolverSkipped
-    from solvers.harness import run
+    from solvers.harness import checked_solve
     from solvers.neal import NealSolver
 
     problem = random_problem(100, seed=0)  # 4 950 couplings, 10⁴ dense entries
@@ -322,7 +322,7 @@ def test_setup_that_cannot_fit_is_a_time_limit_skip(monkeypatch):
     monkeypatch.setattr(sampling, "BQM_BUILD_RATE", 1e3)  # 10 s for this BQM
     monkeypatch.setattr(neal_module, "COUPLING_BUILD_RATE", 495.0)  # neal builds no BQM: 10 s for its vectors
     assert neal.skip_time_limit(problem, 5.0)[0] and not neal.skip_time_limit(problem, 20.0)[0]
-    result = run(neal, problem, time_limit=5.0, seed=0)
+    result = checked_solve(neal, problem, time_limit=5.0, seed=0)
     assert result.status == "skipped" and "model build" in result.info["reason"]
     with pytest.raises(SolverSkipped, match="model build"):
         neal.solve(problem, time_limit=5.0, seed=0)

@@ -5,7 +5,7 @@ import pytest
 
 from solvers.testing import random_problem
 from solvers.base import ParameterError, Solver, SolverOutput, SolverSkipped
-from solvers.harness import run
+from solvers.harness import checked_solve
 from solvers.result import Result
 
 
@@ -39,26 +39,26 @@ class Fixed(Solver):
 
 def test_energy_is_recomputed_and_lies_flagged():
     problem = random_problem(6, seed=1)
-    result = run(Fixed(lie=5.0), problem, seed=0)
+    result = checked_solve(Fixed(lie=5.0), problem, seed=0)
     assert result.energy == pytest.approx(problem.energy(np.ones(6)))
     assert result.info["solver_energy"] == pytest.approx(result.energy - 5.0)
     assert result.info["energy_mismatch"] == pytest.approx(-5.0)
     assert result.status == "failed" and "but its spins' energy is" in result.info["error"]
     assert "bound_violation" not in result.info  # the claimed bound is below the true energy
-    honest = run(Fixed(), problem, seed=0)
+    honest = checked_solve(Fixed(), problem, seed=0)
     assert "energy_mismatch" not in honest.info and honest.wall_time >= honest.info["solver_wall_time"]
 
 
 def test_errors_and_skips_become_results_or_propagate():
     problem = random_problem(6, seed=2)
-    crashed = run(Fixed(crash=True), problem)
+    crashed = checked_solve(Fixed(crash=True), problem)
     assert crashed.status == "error" and "solver exploded" in crashed.info["error"] and crashed.spins.size == 0
     with pytest.raises(RuntimeError, match="exploded"):
-        run(Fixed(crash=True), problem, catch_errors=False)
-    skipped = run(Fixed(), random_problem(51, seed=3))
+        checked_solve(Fixed(crash=True), problem, catch_errors=False)
+    skipped = checked_solve(Fixed(), random_problem(51, seed=3))
     assert skipped.status == "skipped" and skipped.info["reason"] == "too big"
     with pytest.raises(SolverSkipped, match="too big"):
-        run(Fixed(), random_problem(51, seed=3), catch_errors=False)
+        checked_solve(Fixed(), random_problem(51, seed=3), catch_errors=False)
 
 
 def test_bad_spins_fail_the_run():
@@ -70,8 +70,8 @@ def test_bad_spins_fail_the_run():
         def solve(self, problem, *, time_limit=None, seed=None):
             return Result(np.zeros(0, np.int8), 0.0, 0.0)
 
-    assert run(Zeros(), problem).status == "failed"
-    assert "shape" in run(Zeros(), problem).info["error"]
+    assert checked_solve(Zeros(), problem).status == "failed"
+    assert "shape" in checked_solve(Zeros(), problem).info["error"]
 
 
 def test_parameters_are_explicit_keywords():
@@ -93,14 +93,14 @@ def test_parameters_are_explicit_keywords():
 
 def test_seed_and_time_limit_are_validated_and_recorded():
     problem = random_problem(3, seed=5)
-    assert run(Fixed(), problem, seed=42).info["seed"] == 42
+    assert checked_solve(Fixed(), problem, seed=42).info["seed"] == 42
     assert 0 <= Fixed().solve(problem).info["seed"] < 2**32  # drawn and recorded
     for bad in (-1, 2**32, 1.5, True):
         with pytest.raises(ValueError, match="seed"):
             Fixed().solve(problem, seed=bad)
     for bad in (0, -1.0, float("nan"), "1"):
         with pytest.raises(ValueError, match="time_limit"):
-            run(Fixed(), problem, time_limit=bad)
+            checked_solve(Fixed(), problem, time_limit=bad)
 
 
 def test_result_validation_and_json():
@@ -115,7 +115,7 @@ def test_result_validation_and_json():
 
 def test_non_problem_is_rejected():
     with pytest.raises(TypeError, match="IsingProblem"):
-        run(Fixed(), np.eye(3))
+        checked_solve(Fixed(), np.eye(3))
 
 
 # --------------------------------------------------------------------------- deterministic ties
@@ -149,16 +149,16 @@ def test_canonical_minimizer_is_the_smallest_tied_vector():
 
 def test_harness_reports_the_canonical_twin():
     symmetric = random_problem(5, seed=2, linear=False)
-    result = run(Fixed(value=-1), symmetric)
+    result = checked_solve(Fixed(value=-1), symmetric)
     assert result.spins.tolist() == [1] * 5 and result.energy == symmetric.energy(-np.ones(5))
-    assert run(Fixed(value=-1), random_problem(5, seed=2)).spins.tolist() == [-1] * 5
+    assert checked_solve(Fixed(value=-1), random_problem(5, seed=2)).spins.tolist() == [-1] * 5
 
 
 def test_sparse_problems_are_declined_by_solvers_without_accepts_sparse():
     from solvers.problem import sparsify
 
     sparse = sparsify(random_problem(5, seed=2), 0.5)
-    result = run(Fixed(), sparse)
+    result = checked_solve(Fixed(), sparse)
     assert result.status == "skipped" and "sparse" in result.info["reason"]
     with pytest.raises(SolverSkipped, match="sparse"):
         Fixed().solve(sparse)

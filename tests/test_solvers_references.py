@@ -9,7 +9,7 @@ import pytest
 from solvers.testing import enumerate_minimum as brute_force, parametrize_with_checks, random_problem
 from solvers._rank2_kernel import best_cut, coordinate_sweeps, one_flip_descent, relaxed_energy
 from solvers.bounds import homogenized_matrix
-from solvers.harness import run
+from solvers.harness import checked_solve
 from solvers.problem import IsingProblem
 from solvers.rank2 import Rank2Solver
 from solvers.registry import list_solvers, solver_info
@@ -156,7 +156,7 @@ def test_gurobi_timeout_keeps_incumbent_and_bound():
     from solvers.gurobi import GurobiSolver
 
     problem = random_problem(45, seed=4, linear=False)
-    result = run(GurobiSolver(), problem, time_limit=0.5, seed=0)
+    result = checked_solve(GurobiSolver(), problem, time_limit=0.5, seed=0)
     assert result.status == "timeout" and not result.proven_optimal
     assert result.lower_bound is not None and result.lower_bound <= result.energy
     assert result.info["gurobi_status"] == "TIME_LIMIT"
@@ -177,7 +177,7 @@ def test_gurobi_declines_models_beyond_the_license(monkeypatch):
     import solvers.gurobi as gurobi
 
     monkeypatch.setattr(gurobi, "license_variable_limit", lambda quadratic=True: 10 if quadratic else 20)
-    result = run(gurobi.GurobiSolver(), random_problem(11, seed=0), seed=0)
+    result = checked_solve(gurobi.GurobiSolver(), random_problem(11, seed=0), seed=0)
     assert result.status == "skipped" and "size-limited license" in result.info["reason"]
     assert not gurobi.GurobiSolver().skip(random_problem(10, seed=0))[0]
     fields_only = IsingProblem(np.eye(15), np.ones(15))  # no products: the linear limit applies

@@ -11,7 +11,7 @@ import pytest
 from qubo_bench.cli import main
 from solvers import registry
 from solvers.base import Solver, SolverOutput
-from solvers.harness import run
+from solvers.harness import checked_solve
 
 
 class PluginSolver(Solver):
@@ -70,7 +70,7 @@ def test_plugins_from_entry_points(fake_plugins):
     solver = registry.make_solver("down", strength=2.0)
     assert solver.solve(registry_problem()).spins.tolist() == [-1, -1, -1]
     # the harness reports the canonical twin (h = 0: s₀ = +1)
-    assert run(solver, registry_problem()).spins.tolist() == [1, 1, 1]
+    assert checked_solve(solver, registry_problem()).spins.tolist() == [1, 1, 1]
     missing = entries["needs-missing"]
     assert not missing.available and "qubo_bench_missing_dependency_xyz" in missing.reason
     assert not entries["not-a-solver"].available and "not a solvers.Solver subclass" in entries["not-a-solver"].reason

@@ -12,7 +12,7 @@ from qubo_bench import scoring
 from qubo_bench.campaign.prepared import random_ising_problem
 from qubo_bench.cli import main
 from solvers import formats
-from solvers.harness import check_trace, overrun_seconds, overrun_slack, run
+from solvers.harness import check_trace, overrun_seconds, overrun_slack, checked_solve
 from solvers.params import ParameterError
 from solvers.testing import check_conformance, check_time_limit_honoured
 
@@ -25,7 +25,7 @@ PROBLEM = random_ising_problem(6, seed=3)
 
 
 def test_made_up_read_energies_are_dropped_and_give_no_read_metric():
-    result = run(bad.MadeUpReads(), PROBLEM, seed=0)
+    result = checked_solve(bad.MadeUpReads(), PROBLEM, seed=0)
     assert result.status == "ok" and "read_energies" not in result.info
     assert "without the spins of each read" in result.info["read_energies_dropped"]
     run_row = {"status": "ok", "wall_time": 1.0, "info": {"read_energies": [-1e9] * 10}}  # an old, unverified row
@@ -35,7 +35,7 @@ def test_made_up_read_energies_are_dropped_and_give_no_read_metric():
 def test_reads_count_only_with_their_spins_and_recomputed_energies():
     from solvers.neal import NealSolver
 
-    result = run(NealSolver(num_reads=4, num_sweeps=20), PROBLEM, seed=1)
+    result = checked_solve(NealSolver(num_reads=4, num_sweeps=20), PROBLEM, seed=1)
     assert result.info["reads_verified"] and result.read_spins is None  # the energies are kept, not the array
     assert len(result.info["read_energies"]) == 4 and min(result.info["read_energies"]) == pytest.approx(result.energy)
 
@@ -47,12 +47,12 @@ def test_reads_count_only_with_their_spins_and_recomputed_energies():
             claimed.read_spins = np.ones((10, problem.n), np.int8)
             return claimed
 
-    lying = run(LyingReads(), PROBLEM, seed=0)
+    lying = checked_solve(LyingReads(), PROBLEM, seed=0)
     assert lying.status == "failed" and "10 of its 10 per-read energies differ" in lying.info["error"]
 
 
 def test_bad_traces_are_dropped_with_the_reason():
-    result = run(bad.BadTrace(), PROBLEM, seed=0)
+    result = checked_solve(bad.BadTrace(), PROBLEM, seed=0)
     assert result.status == "ok" and result.trace == []
     assert result.info["trace_dropped"].startswith("the trace was dropped: ")
     e = PROBLEM.energy(np.ones(6))
@@ -66,7 +66,7 @@ def test_bad_traces_are_dropped_with_the_reason():
 @pytest.mark.parametrize(("solver", "words"), [(bad.LowEnergy(), "but its spins' energy is"),
                                                 (bad.NanEnergy(), "reported energy nan, not a finite number")])
 def test_false_energies_fail_the_run(solver, words):
-    result = run(solver, PROBLEM, seed=0)
+    result = checked_solve(solver, PROBLEM, seed=0)
     assert result.status == "failed" and words in result.info["error"]
     assert result.energy == pytest.approx(PROBLEM.energy(np.ones(6)))  # the recomputed one, kept for diagnosis
 

@@ -1,7 +1,7 @@
 """Grid expansion: every point of a ``grid`` table merged over the fixed ``params`` of an entry.
 
 Both ``[[instances]]`` and ``[[solvers]]``/``[[orienters]]`` entries may give a grid; the schema
-(:mod:`qubo_bench.campaign.schema`) expands it here, in one order (keys sorted, the last varying
+(:mod:`qubo_bench.campaign.toml_schema`) expands it here, in one order (keys sorted, the last varying
 fastest), so that the same file always gives the same runs in the same order.
 """
 

@@ -1,6 +1,6 @@
 """What a campaign is, once read: its instances, its solvers and orienters, and its settings.
 
-These are plain data, built by :func:`qubo_bench.campaign.schema.parse_campaign` from a TOML file;
+These are plain data, built by :func:`qubo_bench.campaign.toml_schema.parse_campaign` from a TOML file;
 the runner, the planner and the instance preparation take them.
 """
 

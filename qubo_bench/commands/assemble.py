@@ -44,7 +44,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.energy_model import assemble_instance, energy_file_arrays
     from qubo_bench.geometry_io import load_geometry
     from qubo_bench.paths import check_output, output_format

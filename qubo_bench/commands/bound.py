@@ -35,7 +35,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.scoring.certificates import certified_gap
     from qubo_bench.commands._options import parse_params
     from qubo_bench.problem_files import load_problem
@@ -51,7 +51,7 @@ def run(args) -> int:
     spins = None
     payload = {"problem": problem.name, "problem_hash": problem.content_hash()}
     if args.solver is not None:
-        from solvers.harness import run as run_solver
+        from solvers.harness import checked_solve as run_solver
         from solvers.registry import make_solver
 
         solver = make_solver(args.solver, **parse_params(args.param))

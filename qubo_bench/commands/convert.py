@@ -62,7 +62,7 @@ def output_format(output: str, requested: str | None) -> str:
     return requested or implied
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.paths import check_output
     from qubo_bench.problem_files import load_problem, problem_format
     from solvers import formats

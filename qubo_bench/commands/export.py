@@ -26,7 +26,7 @@ def add_arguments(parser) -> None:
                              "(first-equal, first-strict, mean deviation, mean rank)")
 
 
-def run(args) -> int:
+def main(args) -> int:
     if (args.input is None) == (args.db is None):
         raise InputError("export needs exactly one of INPUT (geometry) or --db DB (results)")
     if args.db is not None:

@@ -69,7 +69,7 @@ def _print_families() -> None:
         print(f"    size: {', '.join(family.size_knobs)}; difficulty: {', '.join(family.difficulty_knobs)}")
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.generators import FAMILIES, generate
     from qubo_bench.instance import save_instance
 

@@ -46,7 +46,7 @@ def describe(instance, patches) -> dict:
     return facts
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.geometry_io import load_geometry
     from qubo_bench.patches import extract_patches
 

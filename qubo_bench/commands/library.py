@@ -34,7 +34,7 @@ def add_arguments(parser) -> None:
     update.add_argument("--quiet", action="store_true", help="print nothing but errors and warnings")
 
 
-def run(args) -> int:
+def main(args) -> int:
     if args.action is None:
         raise InputError("library needs an action: build, verify or update (see 'qubo-bench library --help')")
     return {"build": _build, "verify": _verify, "update": _update}[args.action](args)

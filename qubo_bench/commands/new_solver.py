@@ -12,7 +12,7 @@ def add_arguments(parser) -> None:
                         help="directory to create (default: ./NAME); it must not exist")
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.solver_template import write_solver_template
 
     directory = args.output or args.name

@@ -159,7 +159,7 @@ def _write_in_place(source, target, instance, flipped, say) -> str:
     return written.replace(temporary, target)
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.progress import status_line
 
     with status_line(not args.quiet) as stage:  # "... stage" lines of large inputs, erased at the end

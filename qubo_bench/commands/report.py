@@ -22,7 +22,7 @@ def add_arguments(parser) -> None:
                         help="instances per gallery (default 3)")
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.results.store import ResultStore
     from qubo_bench.errors import InputError
     from qubo_bench.paths import check_output

@@ -16,7 +16,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
 
 
-def run(args) -> int:
+def main(args) -> int:
     from qubo_bench.errors import InputError
     from qubo_bench.reproduce import run_reproduce
 

@@ -58,7 +58,7 @@ def _text(problem, result) -> str:
     return "\n".join(lines)
 
 
-def run(args) -> int:
+def main(args) -> int:
     import warnings
 
     from qubo_bench.sandbox.factory import build_component

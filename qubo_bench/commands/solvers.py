@@ -39,7 +39,7 @@ def _entries() -> list[dict]:
     return rows
 
 
-def run(args) -> int:
+def main(args) -> int:
     rows = _entries()
     if args.json:
         print(json.dumps(rows))

@@ -75,11 +75,11 @@ def run_solver_call(name: str, params: dict, problem, *, time_limit=None, seed=N
         Checked, energy recomputed; a solver error, a kill or a crash becomes ``status="error"`` or
         ``"timeout"`` without spins (``info["error"]`` says why).
     """
-    from solvers.harness import run
+    from solvers.harness import checked_solve
     from solvers.registry import BUILTIN_SOLVERS, make_solver
 
     if name in BUILTIN_SOLVERS or sandbox is None:
-        return run(make_solver(name, **params), problem, time_limit=time_limit, seed=seed)
+        return checked_solve(make_solver(name, **params), problem, time_limit=time_limit, seed=seed)
     from solvers.result import Result
 
     row = sandbox(problem, name, params, seed=seed, time_limit=time_limit)

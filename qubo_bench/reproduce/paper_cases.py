@@ -20,7 +20,7 @@ from qubo_bench import scoring
 from qubo_bench.energy_model import assemble_instance
 from qubo_bench.generators import generate
 from qubo_bench.orientation import face_flips, outward_spins, spins_of_flips
-from solvers.harness import run as run_solver
+from solvers.harness import checked_solve as run_solver
 from solvers.registry import make_solver
 from solvers.problem import IsingProblem
 

@@ -1,6 +1,6 @@
 """Task execution inside the worker: warm a solver up, run one task, and score the result.
 
-A solver's result goes through the harness (:func:`solvers.harness.run`, which recomputes the
+A solver's result goes through the harness (:func:`solvers.harness.checked_solve`, which recomputes the
 energy) and becomes the run's columns (:func:`result_columns`, from :meth:`Result.to_dict
 <solvers.result.Result.to_dict>`); an orienter's face flips become spins where they flip whole
 patches (:func:`qubo_bench.orientation.spins_of_flips`). Both are scored against the ground truth.
@@ -33,10 +33,10 @@ def warm_up(kind: str, solver, time_limit: float, dim: int | None = None) -> Non
             family, params = ORIENTER_WARMUP_INSTANCES[dim]
             solver.orient(generate(family, seed=0, **params), seed=0)
         return
-    from solvers.harness import run
+    from solvers.harness import checked_solve
     from solvers.random_problems import random_ising_problem
 
-    run(solver, random_ising_problem(6, seed=0), time_limit=2.0 if time_limit is None else min(time_limit, 2.0),
+    checked_solve(solver, random_ising_problem(6, seed=0), time_limit=2.0 if time_limit is None else min(time_limit, 2.0),
         seed=0, catch_errors=False)
 
 
@@ -115,9 +115,9 @@ def execute_task(task: dict, payload: dict, solver) -> dict:
         Built by :func:`~qubo_bench.sandbox.factory.build_component`.
     """
     if task["kind"] == "solver":
-        from solvers.harness import run
+        from solvers.harness import checked_solve
 
-        result = run(solver, payload["problem"], time_limit=task["time_limit"], seed=task["seed"],
+        result = checked_solve(solver, payload["problem"], time_limit=task["time_limit"], seed=task["seed"],
                      budget=task.get("budget"))
         row = result_columns(result)
         if task.get("raw_result"):  # solve_in_sandbox: the caller wants the harness's Result itself

@@ -42,7 +42,7 @@ def _campaign_inputs(campaign) -> list:
     return [p for p in paths if isinstance(p, str)]
 
 
-def run(args) -> int:
+def main(args) -> int:
     import math
 
     from qubo_bench import scoring
@@ -50,7 +50,7 @@ def run(args) -> int:
     from qubo_bench.campaign.prepared import check_instance
     from qubo_bench.campaign.runner import run_campaign
     from qubo_bench.sandbox.limits import DEFAULT_SETUP_LIMIT
-    from qubo_bench.campaign.schema import load_campaign
+    from qubo_bench.campaign.toml_schema import load_campaign
     from qubo_bench.campaign.shipped import shipped_campaign_path
     from qubo_bench.results.scored import read_scored
     from qubo_bench.results.store import ResultStore
