@@ -114,7 +114,7 @@ class EnergyMatrix:
         return self.coincident.dense()
 
 
-_FAR_MODES = {"auto": 0, "multipole": 1, "tensor": 2}
+_FAR_MODES = {"by-tolerance": 0, "multipole": 1, "tensor": 2}
 
 
 def point_count_thresholds(order: int, eta: float) -> np.ndarray:
@@ -244,7 +244,7 @@ def _info(clock, m, keep, *, n_evaluations, far_counts, n_near, far_tol, gauss_p
 
 def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, eps=DEFAULT_EPS_REL,
                        order=DEFAULT_BOUNDARY_ORDER, far_tol=DEFAULT_FAR_TOL, far_field=True,
-                       far_blocks=True, far_method="auto", tree="auto") -> EnergyMatrix:
+                       far_blocks=True, far_method="by-tolerance", tree="by-length") -> EnergyMatrix:
     """Q and Λ of 3D patches from their directed boundary edges.
 
     Parameters
@@ -269,17 +269,17 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
         ``FAR_TOL_RANGE``. Pairs that cannot meet it go to the near kernels.
     far_field : bool
         False sends every patch pair to the near kernels (for comparison).
-    far_method : {"auto", "multipole", "tensor"}
+    far_method : {"by-tolerance", "multipole", "tensor"}
         Far evaluations allowed: the cheaper of the two that meets ``far_tol`` (default), or one
         only (for tests and benchmarks).
     far_blocks : bool
         Within near patch pairs, evaluate well-separated chunks of segments as dense, vectorized
         tensor-Gauss blocks with the same error bound (``assembly._far_blocks``); False runs
         every such pair through the per-pair kernel (for comparison).
-    tree : {"auto", True, False}
+    tree : {"by-length", True, False}
         Evaluate the patch pairs the multipole expansion leaves by a dual traversal of segment
         trees with proxy points (``assembly._tree``), within ``far_tol`` of each entry's scale;
-        "auto" does so when the patches have at least ``_tree.TREE_MIN_MEAN_SEGMENTS`` boundary
+        "by-length" does so when the patches have at least ``_tree.TREE_MIN_MEAN_SEGMENTS`` boundary
         segments on average (long loops), where it replaces the far tensor rule and far chunk
         blocks. False keeps those (for comparison).
 
@@ -300,8 +300,8 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     far_tol = _validate.number_in_range(far_tol, "far_tol", FAR_TOL_RANGE)
     if far_method not in _FAR_MODES:
         raise ValueError(f"far_method must be one of {', '.join(_FAR_MODES)}, got {far_method!r}")
-    if tree not in ("auto", True, False):
-        raise ValueError(f"tree must be 'auto', True or False, got {tree!r}")
+    if tree not in ("by-length", True, False):
+        raise ValueError(f"tree must be 'by-length', True or False, got {tree!r}")
     unit, diagonal = normalized_vertices(vertices)
     eps_abs = _scaled_eps(eps_rel, diagonal)
 
@@ -323,10 +323,10 @@ def boundary_matrix_3d(vertices, boundary_edges, boundary_patch, n_patches, *, e
     tables = _loops.expansion_tables(MAX_MULTIPOLE_ORDER)
     row_order = fold(n_patches)
     with_segments = int(np.count_nonzero(loops.n_segments))
-    use_tree = tree is True or (tree == "auto" and with_segments > 0
+    use_tree = tree is True or (tree == "by-length" and with_segments > 0
                                 and m >= _tree.TREE_MIN_MEAN_SEGMENTS * with_segments)
     far_mode = _FAR_MODES[far_method]
-    if use_tree and far_method == "auto":
+    if use_tree and far_method == "by-tolerance":
         far_mode = _FAR_MODES["multipole"]  # the tree takes the pairs the tensor rule would
     plan_args = (loops.centers, loops.radii, loops.length, loops.longest, loops.n_segments, loops.closed, eps2,
                  far_tol if far_field else 0.0, MAX_MULTIPOLE_ORDER, tables.term_stop, far_mode)

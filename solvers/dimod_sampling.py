@@ -313,16 +313,16 @@ class SamplerSolver(Solver):
 
 
 class NumbaEngineMixin:
-    """``engine`` ∈ {"auto", "dwave", "numba"} for a sampler solver with a numba kernel on a dense Q
+    """``engine`` ∈ {"by-size", "dwave", "numba"} for a sampler solver with a numba kernel on a dense Q
     (:mod:`solvers._dense_kernels`): ``auto`` takes the kernel for dense problems with at least
     ``numba_min_couplings`` couplings, where the sampler's model conversion costs seconds."""
 
-    ENGINES = ("auto", "dwave", "numba")
+    ENGINES = ("by-size", "dwave", "numba")
     numba_min_couplings = 10**6
 
     def uses_numba(self, problem: IsingProblem) -> bool:
         """Whether :meth:`solve` runs ``problem`` with the numba kernel (see ``engine``)."""
-        if self.engine == "auto":
+        if self.engine == "by-size":
             return not problem.is_sparse and num_couplings(problem) >= self.numba_min_couplings
         return self.engine == "numba"
 

@@ -71,7 +71,7 @@ HOT_UPDATE_RATE = 5e7
 STATE_BYTES_PER_CALL = 2**26
 
 
-#: Stored couplings from which ``engine="auto"`` anneals a dense Q with the numba kernel
+#: Stored couplings from which ``engine="by-size"`` anneals a dense Q with the numba kernel
 #: (:mod:`solvers._dense_kernels`) instead of neal's compiled annealer, whose per-call conversion
 #: of the couplings (:data:`KERNEL_CONVERSION_RATE`) then costs more than a few seconds: 10⁶ is
 #: n ≈ 1 400 dense (0.3 s of conversion); at n = 10⁴ it was 15 s per call, plus 5 s for
@@ -276,7 +276,7 @@ class NealSolver(NumbaEngineMixin, SamplerSolver):
     beta_range : (float, float), optional
         Inverse temperatures (hot, cold), 0 < hot < cold; default neal's rule on the problem's
         coefficients (:func:`default_beta_range`, vectorised).
-    engine : {"auto", "dwave", "numba"}
+    engine : {"by-size", "dwave", "numba"}
         ``dwave``: neal's compiled annealer (its couplings converted at each call); ``numba``: our
         kernel on the dense Q (:mod:`solvers._dense_kernels`, the same schedule and Metropolis
         rule, no set-up but the local fields; dense problems only); ``auto``: numba for dense
@@ -291,7 +291,7 @@ class NealSolver(NumbaEngineMixin, SamplerSolver):
     numba_min_couplings = NUMBA_MIN_COUPLINGS
 
     def __init__(self, *, num_reads: int = 100, num_sweeps: int = 1000, beta_range: tuple | None = None,
-                 max_sweep_work: float | None = SWEEP_WORK, engine: str = "auto"):
+                 max_sweep_work: float | None = SWEEP_WORK, engine: str = "by-size"):
         self.engine = check_choice(self.name, "engine", engine, self.ENGINES)
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
         self.num_sweeps = check_int(self.name, "num_sweeps", num_sweeps, minimum=1)

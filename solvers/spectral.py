@@ -139,25 +139,25 @@ class SpectralSolver(Solver):
         Random roundings in the span of the k vectors (used when k > 1).
     polish : bool
         Finish with a greedy one-flip descent.
-    eigensolver : {"auto", "dense", "lanczos"}
-        "auto": dense ``eigh`` up to ``dense_max_n`` spins with a dense Q, Lanczos otherwise.
+    eigensolver : {"by-size", "dense", "lanczos"}
+        "by-size": dense ``eigh`` up to ``dense_max_n`` spins with a dense Q, Lanczos otherwise.
     dense_max_n : int
-        Largest n for the dense eigensolver under "auto".
+        Largest n for the dense eigensolver under "by-size".
     """
 
     name = "spectral"
     accepts_sparse = True
 
     def __init__(self, *, num_vectors: int = 1, num_samples: int = 100, polish: bool = False,
-                 eigensolver: str = "auto", dense_max_n: int = 2000):
+                 eigensolver: str = "by-size", dense_max_n: int = 2000):
         self.num_vectors = check_int(self.name, "num_vectors", num_vectors, minimum=1)
         self.num_samples = check_int(self.name, "num_samples", num_samples, minimum=0)
         self.polish = check_bool(self.name, "polish", polish)
-        self.eigensolver = check_choice(self.name, "eigensolver", eigensolver, ("auto", "dense", "lanczos"))
+        self.eigensolver = check_choice(self.name, "eigensolver", eigensolver, ("by-size", "dense", "lanczos"))
         self.dense_max_n = check_int(self.name, "dense_max_n", dense_max_n, minimum=1)
 
     def uses_lanczos(self, problem: IsingProblem) -> bool:
-        if self.eigensolver != "auto":
+        if self.eigensolver != "by-size":
             return self.eigensolver == "lanczos"
         return problem.is_sparse or problem.n > self.dense_max_n
 

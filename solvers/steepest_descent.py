@@ -17,7 +17,7 @@ __all__ = ["SteepestDescentSolver", "DESCENT_UPDATE_RATE"]
 #: degree) each: a read took 6 ms at n = 990 dense (load 4.5) against the 20 ms this predicts.
 DESCENT_UPDATE_RATE = 1e8
 
-#: Stored couplings from which ``engine="auto"`` descends a dense Q with the numba kernel
+#: Stored couplings from which ``engine="by-size"`` descends a dense Q with the numba kernel
 #: (:func:`solvers._dense_kernels.descend_dense`): the BQM build and the sampler's conversion of
 #: 10⁶ couplings take ~1 s a priori (at n = 10⁴ dense, 10 s and 50 s).
 NUMBA_MIN_COUPLINGS = 10**6
@@ -36,7 +36,7 @@ class SteepestDescentSolver(NumbaEngineMixin, SamplerSolver):
         Random starting states, each descended to a local minimum.
     large_sparse_opt : bool
         The sampler's optimisation for large sparse problems.
-    engine : {"auto", "dwave", "numba"}
+    engine : {"by-size", "dwave", "numba"}
         ``dwave``: dwave-samplers' sampler (a BQM, converted at each call); ``numba``: our kernel on
         the dense Q, from the same starts (the same local minima, up to ties), no set-up but each
         read's local fields; ``auto``: numba for dense problems from :data:`NUMBA_MIN_COUPLINGS`
@@ -48,7 +48,7 @@ class SteepestDescentSolver(NumbaEngineMixin, SamplerSolver):
     supports_time_budget = True
     numba_min_couplings = NUMBA_MIN_COUPLINGS
 
-    def __init__(self, *, num_reads: int = 100, large_sparse_opt: bool = False, engine: str = "auto"):
+    def __init__(self, *, num_reads: int = 100, large_sparse_opt: bool = False, engine: str = "by-size"):
         self.engine = check_choice(self.name, "engine", engine, self.ENGINES)
         self.num_reads = check_int(self.name, "num_reads", num_reads, minimum=1)
         self.large_sparse_opt = check_bool(self.name, "large_sparse_opt", large_sparse_opt)

@@ -52,7 +52,7 @@ def far_error(result, reference, scale):
     return float((np.abs(result.Q - reference.Q) / scale)[off].max())
 
 
-@pytest.mark.parametrize("far_method", ["auto", "multipole", "tensor"])
+@pytest.mark.parametrize("far_method", ["by-tolerance", "multipole", "tensor"])
 def test_far_field_meets_its_tolerance_on_a_soup(far_method):
     rng = np.random.default_rng(1)
     vertices, edges, edge_patch = triangle_soup(rng, 120)

@@ -78,7 +78,7 @@ def test_auto_leaves_a_transparent_sheet_to_the_energy():
     from qubo_bench.orienters.energy_orienters import orient_by_energy
 
     instance = generate("open3d", seed=0, shape="sheet", faces=2000, patches=50)
-    flipped, info = orient_by_energy(instance, energy="dirichlet+rays", solver="auto", seed=0,
+    flipped, info = orient_by_energy(instance, energy="dirichlet+rays", solver="by-size", seed=0,
                                      vote_weighting="confidence", connect=True)
     assert info["transparency"] > 0.7 and info["vote_gate"] < 0.7
     weights = face_measures(instance.vertices, instance.faces)

@@ -38,7 +38,7 @@ def test_named_solver_refuses_its_size_at_planning():
         plan_solver(52, "exhaustive")
     assert plan_solver(52, "neal", {"num_reads": 2}).stages == [("neal", {"num_reads": 2}, None)]
     with pytest.raises(InputError, match="named --solver"):
-        plan_solver(5, "auto", {"num_reads": 2})
+        plan_solver(5, "by-size", {"num_reads": 2})
 
 
 def random_problem(n, seed=0):
@@ -127,7 +127,7 @@ def test_memory_is_checked_before_the_energy_is_assembled(monkeypatch):
     monkeypatch.setattr(solvers.memory, "require_memory", refuse)
     monkeypatch.setattr(qubo_bench.energy_model, "assemble_instance", must_not_run)
     with pytest.raises(InsufficientMemory):
-        energy_module.orient_by_energy(soup(30), energy="dirichlet", solver="auto")
+        energy_module.orient_by_energy(soup(30), energy="dirichlet", solver="by-size")
     assert asked and asked[-1][0] == energy_module.energy_bytes(30)
 
 
@@ -141,7 +141,7 @@ def test_many_patches_stay_within_bounded_arrays(monkeypatch):
     monkeypatch.setattr(qubo_bench.energy_model, "assemble_instance",
                         lambda *a, **k: (_ for _ in ()).throw(AssertionError("dense assembly")))
     instance = soup(2000)
-    flipped, info = energy_module.orient_by_energy(instance, energy="dirichlet+rays", solver="auto", seed=0,
+    flipped, info = energy_module.orient_by_energy(instance, energy="dirichlet+rays", solver="by-size", seed=0,
                                                    max_rays=20_000)
     assert info["n_patches"] == 2000 and info["solver"] == "none" and "ray vote" in info["solver_reason"]
     assert info["n_rays"] <= 20_000 and info["rays_per_patch"] == 5
@@ -159,7 +159,7 @@ def test_connecting_coincident_vertices_joins_cracks():
     joined = energy_module.connect_coincident(instance)
     assert np.array_equal(joined.faces.shape, instance.faces.shape)
     assert np.allclose(joined.vertices[joined.faces], instance.vertices[instance.faces])  # row for row
-    flipped, info = energy_module.orient_by_energy(instance, energy="dirichlet+rays", solver="auto", seed=0,
+    flipped, info = energy_module.orient_by_energy(instance, energy="dirichlet+rays", solver="by-size", seed=0,
                                                    connect=True)
     assert info["n_patches"] == 1
     weights = face_measures(instance.vertices, instance.faces)

@@ -80,7 +80,7 @@ def test_solvers_command_lists_orienters_with_availability(capsys):
     rows = json.loads(capsys.readouterr().out)
     orienters = {r["name"]: r for r in rows if r["kind"] == "orienter"}
     assert set(orienters) == set(ORIENTERS)
-    assert orienters["rays"]["parameters"] == {"rays_per_patch": 64, "engine": "auto", "max_rays": 524288}
+    assert orienters["rays"]["parameters"] == {"rays_per_patch": 64, "engine": "fastest", "max_rays": 524288}
     assert all(isinstance(r["available"], bool) and (r["available"] or r["reason"]) for r in rows)
 
 

@@ -59,7 +59,7 @@ def test_builtins_are_listed_and_available():
         else:
             assert entries[name].available, entries[name].reason
     assert entries["neal"].parameters == {"num_reads": 100, "num_sweeps": 1000, "beta_range": None,
-                                          "max_sweep_work": 2e9, "engine": "auto"}
+                                          "max_sweep_work": 2e9, "engine": "by-size"}
     assert registry.make_solver("spectral", polish=True).polish is True
     assert registry.get_solver("exhaustive", max_n=10).max_n == 10
 

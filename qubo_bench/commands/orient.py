@@ -25,8 +25,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--energy", choices=ENERGY_ORIENTERS, default=None,
                         help=f"energy to minimize (default: {DEFAULT_ENERGY})")
     parser.add_argument("--baseline", choices=BASELINE_ORIENTERS, default=None, help="use a baseline orienter instead of an energy")
-    parser.add_argument("--solver", default="auto",
-                        help="QUBO solver for the energy (default: auto: exhaustive up to 26 patches, CP-SAT for 1 s "
+    parser.add_argument("--solver", default="by-size",
+                        help="QUBO solver for the energy (default: by-size: exhaustive up to 26 patches, CP-SAT for 1 s "
                         "up to 64, simulated-annealing restarts above)")
     parser.add_argument("--param", action="append", default=[], metavar="K=V",
                         help="solver parameter, repeatable (as for 'qubo-bench solve')")
@@ -54,7 +54,7 @@ def _orienter(args):
     if args.baseline is not None:
         if args.energy is not None:
             raise InputError("give either --energy or --baseline, not both")
-        ignored = [flag for flag, given in (("--solver", args.solver != "auto"), ("--param", bool(args.param)),
+        ignored = [flag for flag, given in (("--solver", args.solver != "by-size"), ("--param", bool(args.param)),
                                             ("--time-limit", args.time_limit is not None), ("--eps", args.eps is not None),
                                             ("--lam", args.lam is not None), ("--mu", args.mu is not None),
                                             ("--no-connect", not args.connect)) if given]
@@ -85,7 +85,7 @@ def _orienter(args):
         if args.energy != "dirichlet+winding":
             raise InputError("--mu applies to --energy dirichlet+winding only")
         params["mu"] = args.mu
-    name = DEFAULT_ORIENTER if args.energy == DEFAULT_ENERGY and args.solver == "auto" and args.connect else args.energy
+    name = DEFAULT_ORIENTER if args.energy == DEFAULT_ENERGY and args.solver == "by-size" and args.connect else args.energy
     return get_orienter(name, **params)
 
 

@@ -28,7 +28,7 @@ VOTE_WEIGHTINGS = ("none", "significance", "confidence")
 #: Boundary quadrature order of the ``auto`` orienter.
 AUTO_ORDER = 4
 
-#: ``solver="auto"`` assembles the energy whenever it fits in the available memory
+#: ``solver="by-size"`` assembles the energy whenever it fits in the available memory
 #: (:func:`energy_bytes`), and never above this many patches (dense Q alone: 8n² = 20 GB at 50 000);
 #: otherwise the patches are turned by their ray votes alone, and the summary says so.
 MAX_ENERGY_PATCHES = 50_000
@@ -50,7 +50,7 @@ def energy_bytes(n_patches: int) -> int:
 
 
 def energy_fits(n_patches: int) -> bool:
-    """Whether ``solver="auto"`` assembles the energy of ``n_patches``: at most :data:`MAX_ENERGY_PATCHES`
+    """Whether ``solver="by-size"`` assembles the energy of ``n_patches``: at most :data:`MAX_ENERGY_PATCHES`
     and :func:`energy_bytes` within 90 % of the available memory."""
     from solvers.memory import available_bytes
 
@@ -91,7 +91,7 @@ def orient_by_energy(
         with the visibility field or the winding prior of :mod:`qubo_bench.sign_aware` (which set
         the sign themselves).
     solver : str
-        ``"auto"`` (size-based choice, :mod:`qubo_bench.orienters.solve_plan`) or a registered
+        ``"by-size"`` (size-based choice, :mod:`qubo_bench.orienters.solve_plan`) or a registered
         QUBO solver.
     solver_params : dict, optional
         Keyword parameters of a named solver (e.g. ``{"max_n": 30}``).
@@ -154,7 +154,7 @@ def orient_by_energy(
         raise InputError("the mesh has no faces to orient")
     info = {"n_patches": n}
     rays = {"rays_per_patch": rays_per_patch, "max_rays": max_rays, "seed": seed, "vote_weighting": vote_weighting}
-    if solver == "auto" and not energy_fits(n):
+    if solver == "by-size" and not energy_fits(n):
         return _orient_by_votes(work, patches, rays, clock, info)
     plan = plan_solver(n, solver, solver_params, time_limit)
     require_memory(energy_bytes(n), f"the energy of {n} patches (dense {n} × {n})")
@@ -364,7 +364,7 @@ class SignAwareOrienter(DirichletOrienter):
 class AutoOrienter(SignAwareOrienter):
     """What ``qubo-bench orient`` does by default: ``dirichlet+rays`` with patches joined across
     coincident vertices (``connect=True``), votes weighted by their significance and the mesh's
-    transparency (``vote_weighting="confidence"``) and the size-based solver choice (``solver="auto"``).
+    transparency (``vote_weighting="confidence"``) and the size-based solver choice (``solver="by-size"``).
 
     Parameters
     ----------
@@ -376,7 +376,7 @@ class AutoOrienter(SignAwareOrienter):
 
     name = "auto"
 
-    def __init__(self, *, solver: str = "auto", solver_params: dict | None = None, eps: float | None = None,
+    def __init__(self, *, solver: str = "by-size", solver_params: dict | None = None, eps: float | None = None,
                  method: str = "boundary", time_limit: float | None = None, connect: bool = True,
                  lam: float = DEFAULT_LAMBDA, rays_per_patch: int = 64, max_rays: int | None = RAY_BUDGET,
                  vote_weighting: str = "confidence", order: int | None = AUTO_ORDER):

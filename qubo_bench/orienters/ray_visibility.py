@@ -63,11 +63,11 @@ def _intersector(mesh, engine: str):
     available = ray_engines()
     if engine == "embree" and "embree" not in available:
         raise ValueError("ray engine 'embree' needs the embreex package")
-    if engine in ("auto", "embree") and "embree" in available:
+    if engine in ("fastest", "embree") and "embree" in available:
         from trimesh.ray import ray_pyembree
 
         return ray_pyembree.RayMeshIntersector(mesh), "embree"
-    if engine != "auto":
+    if engine != "fastest":
         raise ValueError(f"unknown ray engine {engine!r}: choose auto, numpy or embree")
     return ray_triangle.RayMeshIntersector(mesh), "numpy"
 
@@ -98,7 +98,7 @@ def _sample_faces(face_patch, weights, n_patches, per_patch, rng):
     return order[index]
 
 
-def visibility_votes(vertices, faces, face_patch, n_patches=None, *, rays_per_patch=64, seed=None, engine="auto",
+def visibility_votes(vertices, faces, face_patch, n_patches=None, *, rays_per_patch=64, seed=None, engine="fastest",
                      max_rays=RAY_BUDGET, batch=None):
     """Per-patch visibility vote: which side of each patch sees out.
 
@@ -116,7 +116,7 @@ def visibility_votes(vertices, faces, face_patch, n_patches=None, *, rays_per_pa
         Sample points per patch; each shoots one ray to the front and one to the back.
     seed : int, optional
         Seed for the sample points and directions.
-    engine : {"auto", "numpy", "embree"}
+    engine : {"fastest", "numpy", "embree"}
         trimesh ray backend; ``auto`` takes embree where installed.
     max_rays : int or None
         Budget of rays; ``rays_per_patch`` is lowered to fit (:func:`rays_per_patch_within`).
@@ -204,7 +204,7 @@ class RayVisibility(Orienter):
     ----------
     rays_per_patch : int
         Sample points per patch, each shooting a ray to both sides.
-    engine : {"auto", "numpy", "embree"}
+    engine : {"fastest", "numpy", "embree"}
         trimesh ray backend.
     max_rays : int or None
         Budget of rays cast (both sides); fewer per patch past it.
@@ -212,7 +212,7 @@ class RayVisibility(Orienter):
 
     name = "rays"
 
-    def __init__(self, *, rays_per_patch: int = 64, engine: str = "auto", max_rays: int | None = RAY_BUDGET):
+    def __init__(self, *, rays_per_patch: int = 64, engine: str = "fastest", max_rays: int | None = RAY_BUDGET):
         self.rays_per_patch = int(rays_per_patch)
         self.engine = engine
         self.max_rays = None if max_rays is None else int(max_rays)

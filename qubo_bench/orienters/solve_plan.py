@@ -1,6 +1,6 @@
 """Which QUBO solver orients a mesh of n patches, decided from n alone (the size policy).
 
-``--solver auto`` (the default of ``qubo-bench orient``) is exact where that is cheap and a
+``--solver by-size`` (the default of ``qubo-bench orient``) is exact where that is cheap and a
 heuristic with a stated quality elsewhere:
 
 - n ≤ :data:`EXHAUSTIVE_MAX_N`: exhaustive search (proves optimality; its time doubles with every
@@ -32,11 +32,11 @@ __all__ = [
     "SolvePlan", "plan_solver",
 ]
 
-#: Largest patch count ``auto`` solves by exhaustive search.
+#: Largest patch count ``by-size`` solves by exhaustive search.
 EXHAUSTIVE_MAX_N = 26
-#: Largest patch count ``auto`` gives to CP-SAT.
+#: Largest patch count ``by-size`` gives to CP-SAT.
 CPSAT_MAX_N = 64
-#: CP-SAT's time limit under ``auto`` (seconds), unless ``time_limit`` is smaller.
+#: CP-SAT's time limit under ``by-size`` (seconds), unless ``time_limit`` is smaller.
 CPSAT_TIME_LIMIT = 1.0
 #: Simulated-annealing restarts (neal reads) and the most sweeps per restart of the heuristic stage.
 HEURISTIC_RESTARTS = 16
@@ -45,7 +45,7 @@ HEURISTIC_SWEEPS = 500
 #: never fewer than :data:`HEURISTIC_MIN_SWEEPS`.
 HEURISTIC_WORK = 1.6e9
 HEURISTIC_MIN_SWEEPS = 50
-#: Largest patch count ``auto`` gives to neal; above it, :data:`LARGE_SOLVER` with its parameters.
+#: Largest patch count ``by-size`` gives to neal; above it, :data:`LARGE_SOLVER` with its parameters.
 NEAL_MAX_N = 2048
 LARGE_SOLVER = ("rank2", {"restarts": 1})
 
@@ -67,12 +67,12 @@ class SolvePlan:
     reason : str
         Why, for the summary.
     requested : str
-        The solver the user asked for (``"auto"`` or a registry name).
+        The solver the user asked for (``"by-size"`` or a registry name).
     """
 
     stages: list
     reason: str
-    requested: str = "auto"
+    requested: str = "by-size"
 
     @property
     def label(self) -> str:
@@ -83,7 +83,7 @@ def _heuristic_stage(n, time_limit):
     return ("neal", {"num_reads": HEURISTIC_RESTARTS, "num_sweeps": heuristic_sweeps(n)}, time_limit)
 
 
-def plan_solver(n: int, solver: str = "auto", solver_params: dict | None = None,
+def plan_solver(n: int, solver: str = "by-size", solver_params: dict | None = None,
                 time_limit: float | None = None) -> SolvePlan:
     """Choose the solver for ``n`` patches before anything is assembled.
 
@@ -92,20 +92,20 @@ def plan_solver(n: int, solver: str = "auto", solver_params: dict | None = None,
     n : int
         Patch count.
     solver : str
-        ``"auto"`` or a registered solver name.
+        ``"by-size"`` or a registered solver name.
     solver_params : dict, optional
-        Parameters of a named solver (not allowed with ``auto``).
+        Parameters of a named solver (not allowed with ``by-size``).
     time_limit : float, optional
-        Overall solver time limit in seconds; under ``auto`` it caps CP-SAT's stage too.
+        Overall solver time limit in seconds; under ``by-size`` it caps CP-SAT's stage too.
 
     Raises
     ------
     InputError
         A named solver that refuses ``n`` (e.g. exhaustive above its ``max_n``), or parameters
-        given with ``auto``.
+        given with ``by-size``.
     """
     n = int(n)
-    if solver != "auto":
+    if solver != "by-size":
         from solvers.registry import make_solver
 
         built = make_solver(solver, **(solver_params or {}))  # unknown names/params fail here
@@ -114,11 +114,11 @@ def plan_solver(n: int, solver: str = "auto", solver_params: dict | None = None,
             raise InputError(
                 f"solver {solver!r} takes at most max_n = {max_n} spins and the mesh has {n} "
                 f"patch{'es' if n != 1 else ''}; "
-                "use --solver auto (the default), cpsat or neal"
+                "use --solver by-size (the default), cpsat or neal"
             )
         return SolvePlan([(solver, dict(solver_params or {}), time_limit)], f"--solver {solver}", solver)
     if solver_params:
-        raise InputError("--param needs a named --solver; 'auto' chooses its own parameters")
+        raise InputError("--param needs a named --solver; 'by-size' chooses its own parameters")
     if n <= EXHAUSTIVE_MAX_N:
         return SolvePlan([("exhaustive", {}, time_limit)],
                          f"{n} ≤ {EXHAUSTIVE_MAX_N} patches: exhaustive search is exact and cheap")
