@@ -52,7 +52,7 @@ def tiny_spec(tmp_path_factory):
 @pytest.fixture(scope="module")
 def built(tmp_path_factory, tiny_spec):
     out = tmp_path_factory.mktemp("lib") / "tiny"
-    assert main(["library", "build", tiny_spec, "-o", str(out), "--max-n", "100", "--formats", "orlib,bqm",
+    assert main(["library", "build", tiny_spec, "-o", str(out), "--max-n", "100", "--formats", "orlib,bqm,qubo",
                  "--quiet"]) == 0
     return str(out)
 
@@ -98,12 +98,12 @@ def test_a_bad_spec_is_one_clear_error(text, message):
 
 def test_building_twice_gives_byte_identical_files(tmp_path, tiny_spec, built):
     again = tmp_path / "again"
-    assert main(["library", "build", tiny_spec, "-o", str(again), "--max-n", "100", "--formats", "orlib,bqm",
+    assert main(["library", "build", tiny_spec, "-o", str(again), "--max-n", "100", "--formats", "orlib,bqm,qubo",
                  "--quiet"]) == 0
     names = sorted(os.listdir(built))
     assert names == sorted(os.listdir(again))
     # three instances (the 10^4 tier is left out by --max-n), four formats each, two manifests
-    assert len(names) == 3 * 4 + 2
+    assert len(names) == 3 * 5 + 2
     for name in names:
         with open(os.path.join(built, name), "rb") as a, open(again / name, "rb") as b:
             assert a.read() == b.read(), name
@@ -116,7 +116,7 @@ def test_an_interrupted_build_resumes_from_the_files_it_wrote(tmp_path, tiny_spe
     shutil.copytree(built, again)
     os.remove(again / "manifest.json")  # as if the build had stopped before its manifest
     os.remove(again / "gaps2d-n10-s0.mqlib")  # and before this instance's last file
-    assert main(["library", "build", tiny_spec, "-o", str(again), "--max-n", "100", "--formats", "orlib,bqm"]) == 0
+    assert main(["library", "build", tiny_spec, "-o", str(again), "--max-n", "100", "--formats", "orlib,bqm,qubo"]) == 0
     err = capsys.readouterr().err
     assert err.count("files kept from an earlier build") == 2  # gaps2d-n10-s0 is built again
     for name in os.listdir(built):
@@ -124,7 +124,7 @@ def test_an_interrupted_build_resumes_from_the_files_it_wrote(tmp_path, tiny_spe
 
 
 def test_the_files_hold_one_problem_and_its_truth(built):
-    from solvers.formats import read_bqm, read_energy_npz, read_mqlib, read_orlib
+    from solvers.formats import read_bqm, read_energy_npz, read_mqlib, read_orlib, read_qubo
 
     manifest = _manifest(built)
     record = manifest["instances"][0]
@@ -142,7 +142,7 @@ def test_the_files_hold_one_problem_and_its_truth(built):
     rng = np.random.default_rng(0)
     spins = rng.choice(np.array([-1, 1], dtype=np.int8), size=(5, problem.n))
     reference = np.array([problem.energy(s) for s in spins])
-    for other in (read_mqlib(files["mqlib"]), read_orlib(files["orlib"]), read_bqm(files["bqm"])):
+    for other in (read_mqlib(files["mqlib"]), read_orlib(files["orlib"]), read_bqm(files["bqm"]), read_qubo(files["qubo"])):
         energies = np.array([other.energy(s) for s in spins])
         # the QUBO text formats drop the constant: equal up to one offset for every assignment
         assert np.allclose(energies - reference, (energies - reference)[0], rtol=0, atol=1e-9 * np.abs(reference).max())

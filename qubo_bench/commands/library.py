@@ -19,7 +19,7 @@ def add_arguments(parser) -> None:
     build.add_argument("--max-n", type=int, default=None, metavar="N",
                        help="build only the instances whose size tier is at most N spins")
     build.add_argument("--formats", default="", metavar="LIST",
-                       help="extra formats besides npz and mqlib, comma-separated: orlib, bqm")
+                       help="extra formats besides npz and mqlib, comma-separated: orlib, bqm, qubo")
     build.add_argument("--list", action="store_true",
                        help="print the instances and their estimated file sizes, build nothing")
     build.add_argument("--fresh", action="store_true",

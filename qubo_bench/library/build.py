@@ -3,7 +3,7 @@
 Every instance is written as its energy file ``NAME.npz`` (Q, h, offset and its truth:
 ``truth_flipped``, ``truth_spins`` where the truth is a spin vector, ``face_measure``,
 ``face_patch``, ``patch_flip``) and as an MQLib file ``NAME.mqlib``; ``formats`` adds OR-Library
-(``NAME.orlib``) and dimod BQM (``NAME.bqm``). The writers are those of :mod:`solvers.formats`.
+(``NAME.orlib``), dimod BQM (``NAME.bqm``) and plain QUBO text (``NAME.qubo``, qbsolv's format). The writers are those of :mod:`solvers.formats`.
 Nothing in a file depends on the time or the machine (the energy file's zip entries carry a fixed
 date, the assembly does not depend on the thread count), so building twice gives the same bytes.
 The best-known solution of a new library is the truth itself (source ``truth``);
@@ -25,7 +25,7 @@ from qubo_bench.library.manifest import MANIFEST_JSON, file_sha256, write_manife
 __all__ = ["FORMATS", "DEFAULT_FORMATS", "build_library", "dense_file_bytes"]
 
 #: Format name -> file suffix. ``npz`` and ``mqlib`` are always written.
-FORMATS = {"npz": ".npz", "mqlib": ".mqlib", "orlib": ".orlib", "bqm": ".bqm"}
+FORMATS = {"npz": ".npz", "mqlib": ".mqlib", "orlib": ".orlib", "bqm": ".bqm", "qubo": ".qubo"}
 DEFAULT_FORMATS = ("npz", "mqlib")
 
 
@@ -33,7 +33,7 @@ def dense_file_bytes(n: int) -> dict:
     """Approximate bytes of one dense instance of n spins per format (the npz exactly, the text
     formats at ~34 bytes per pair ``i j w`` line, the BQM at 8 bytes per pair plus its header)."""
     pairs = n * (n - 1) // 2
-    return {"npz": 8 * n * n, "mqlib": 34 * pairs, "orlib": 34 * pairs, "bqm": 8 * pairs + 16 * n}
+    return {"npz": 8 * n * n, "mqlib": 34 * pairs, "orlib": 34 * pairs, "bqm": 8 * pairs + 16 * n, "qubo": 34 * (pairs + n)}
 
 
 def _write_file(fmt: str, path: str, problem, arrays: dict, comment: str) -> None:
@@ -46,6 +46,8 @@ def _write_file(fmt: str, path: str, problem, arrays: dict, comment: str) -> Non
         formats.write_mqlib(tmp, problem, comment=comment)
     elif fmt == "orlib":
         formats.write_orlib(tmp, [problem])
+    elif fmt == "qubo":
+        formats.write_qubo(tmp, problem, comment=comment)
     else:
         formats.write_bqm(tmp, problem)
     os.replace(tmp, path)
