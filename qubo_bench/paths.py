@@ -14,7 +14,7 @@ import re
 
 from qubo_bench.errors import InputError
 
-__all__ = ["same_file", "companions", "check_output", "check_input", "make_output_directory",
+__all__ = ["same_file", "companions", "check_output", "check_input", "read_text_file", "make_output_directory",
            "output_format"]
 
 #: Files SQLite keeps beside a database, by suffix, and what they are called in messages.
@@ -30,6 +30,20 @@ def check_input(path) -> str:
     if not os.path.isfile(path):
         raise InputError(f"{path}: not a regular file")
     return path
+
+
+def read_text_file(path, what: str) -> str:
+    """The UTF-8 text of ``path``; a missing, unreadable or undecodable file is one :class:`InputError`.
+
+    ``what`` names the file in the message (``"campaign file"``, ``"library spec"``).
+    """
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: no such {what}")
+    try:
+        with open(path, encoding="utf-8") as handle:
+            return handle.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: unreadable {what} ({exc})") from None
 
 
 def same_file(a, b) -> bool:

@@ -421,11 +421,7 @@ def load_campaign(path: str | None = None) -> Campaign:
     if path is None:
         text = resources.files("qubo_bench.campaign").joinpath("default.toml").read_text(encoding="utf-8")
         return parse_campaign(text, path="default.toml", base_dir=os.getcwd())
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: no such campaign file")
-    try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: unreadable campaign file ({exc})") from None
+    from qubo_bench.paths import read_text_file
+
+    text = read_text_file(path, "campaign file")
     return parse_campaign(text, path=path, base_dir=os.path.dirname(os.path.abspath(path)))

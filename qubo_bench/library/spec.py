@@ -159,11 +159,8 @@ def load_library_spec(spec: str | None = None) -> LibrarySpec:
     if not os.path.exists(spec) and spec in shipped_libraries():
         text = resources.files("qubo_bench.library").joinpath(f"{spec}.toml").read_text(encoding="utf-8")
         return parse_library_spec(text, path=f"{spec}.toml")
+    from qubo_bench.paths import read_text_file
+
     if not os.path.isfile(spec):
         raise InputError(f"{spec}: no such library spec (shipped: {', '.join(shipped_libraries())})")
-    try:
-        with open(spec, encoding="utf-8") as handle:
-            text = handle.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{spec}: unreadable library spec ({exc})") from None
-    return parse_library_spec(text, path=spec)
+    return parse_library_spec(read_text_file(spec, "library spec"), path=spec)
