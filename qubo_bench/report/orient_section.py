@@ -71,7 +71,8 @@ def _figure(table, orienters, path) -> None:
         ax.set_xticklabels([f"{e['case'].split('/')[-1]} K={e['K']}" for e in cases], rotation=60, fontsize=7)
         ax.set_ylabel("accuracy" + (" (up to flip)" if family == "open3d" else ""))
         ax.set_title(family)
-        ax.set_ylim(0.45, 1.02)
+        shown = [e[name] for e in cases for name in orienters if not math.isnan(e[name])]
+        ax.set_ylim(min([0.45, *[v - 0.03 for v in shown]]), 1.02)  # every point in view, a coin toss included
         ax.grid(alpha=0.3)
     outside_legend(fig, list(axes[:, 0]))
     fig.savefig(path, metadata={"Software": None})
