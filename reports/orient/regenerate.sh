@@ -10,6 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 if [ "${1:-}" = "large" ]; then
     db=reports/orient/large/results.sqlite
+    mkdir -p reports/orient/large
     rm -f "$db" "$db-wal" "$db-shm"
     python -m qubo_bench run qubo_bench/campaign/orient_large.toml --db "$db" --workers 1 --quiet
     python -c "import sqlite3, sys; c = sqlite3.connect(sys.argv[1]); c.execute('PRAGMA wal_checkpoint(TRUNCATE)'); c.close()" "$db"
