@@ -52,6 +52,10 @@ __all__ = ["BoundResult", "BoundFailed", "lower_bound", "homogenized_matrix", "c
 
 #: Largest m certified by dense Cholesky; above it Lanczos with a stated margin.
 DENSE_LIMIT = 5000
+#: Largest matrix whose smallest eigenpair comes from the dense eigensolver first: on one core it takes
+#: 0.22 s at 1 500 rows and 0.64 s at 2 000, where ARPACK took 16 s at 1 500 on the SDP's clustered
+#: bottom eigenvalues (measured on the project's 2-core VM, idle).
+DENSE_EIGEN_ROWS = 2000
 _U = 2.0**-53
 _ETA = 2.0**-1074
 
@@ -107,12 +111,13 @@ def homogenized_matrix(problem: IsingProblem) -> np.ndarray:
 def _estimate_min_eigenvalue(A, seed, dense_limit: int = DENSE_LIMIT) -> tuple[float, np.ndarray]:
     """(λ̂, unit eigenvector) of the smallest eigenvalue of symmetric ``A`` (m, m).
 
-    Lanczos (ARPACK) above 400 rows; where it does not converge (a cluster of eigenvalues at the
-    bottom, as the SDP multipliers make: seen at m = 3 000), the dense eigensolver up to
-    ``dense_limit`` rows. Above, a Lanczos failure raises :class:`BoundFailed`.
+    The dense eigensolver up to :data:`DENSE_EIGEN_ROWS` rows; Lanczos (ARPACK) above, and where it
+    does not converge (a cluster of eigenvalues at the bottom, as the SDP multipliers make: seen at
+    m = 3 000) the dense eigensolver up to ``dense_limit`` rows. Above, a Lanczos failure raises
+    :class:`BoundFailed`.
     """
     m = A.shape[0]
-    if m > 400:
+    if m > DENSE_EIGEN_ROWS:
         v0 = np.random.default_rng(seed).standard_normal(m)
         try:
             values, vectors = scipy.sparse.linalg.eigsh(A, k=1, which="SA", v0=v0, tol=1e-12, maxiter=20 * m)

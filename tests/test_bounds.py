@@ -180,6 +180,9 @@ def test_lanczos_that_does_not_converge_falls_back_to_the_dense_eigensolver(monk
     def no_convergence(*args, **kwargs):
         raise scipy.sparse.linalg.ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((450, 0)))
 
+    import solvers.bounds
+
+    monkeypatch.setattr(solvers.bounds, "DENSE_EIGEN_ROWS", 400)  # 450 rows: Lanczos first
     monkeypatch.setattr(scipy.sparse.linalg, "eigsh", no_convergence)
     lam, info = certified_min_eigenvalue(M, y)
     assert info["rigorous"] and lam <= exact and exact - lam <= 1e-9 * np.abs(M).sum(axis=1).max()
